@@ -1,0 +1,179 @@
+// The Simulation class: construction from arrays, coarse advance() without the GIL, zero-copy
+// field views, and the buffers of samples taken inside the engine.
+#include "common.hpp"
+#include "sphlab/solver/simulation.hpp"
+
+namespace sphlab::bindings {
+
+namespace {
+
+template <int Dim>
+Simulation<Dim> make_simulation(const SimConfig<Dim>& config, const py::array_t<Real, py::array::c_style | py::array::forcecast>& position,
+                                const py::array_t<Real, py::array::c_style | py::array::forcecast>& velocity,
+                                const py::array_t<Real, py::array::c_style | py::array::forcecast>& density,
+                                const py::array_t<Real, py::array::c_style | py::array::forcecast>& mass,
+                                const py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>& kind,
+                                const py::array_t<std::int32_t, py::array::c_style | py::array::forcecast>& body_id,
+                                const std::vector<std::pair<std::string, Motion<Dim>>>& bodies) {
+    ParticleSet<Dim> ps;
+    ps.position = to_points<Dim>(position, "position");
+    const std::size_t n = ps.position.size();
+    ps.velocity = to_points<Dim>(velocity, "velocity");
+    if (ps.velocity.size() != n) throw std::invalid_argument("velocity: expected as many rows as position");
+    ps.density = to_vector<Real>(density, n, "density");
+    ps.mass = to_vector<Real>(mass, n, "mass");
+    ps.kind = to_vector<std::uint8_t>(kind, n, "kind");
+    ps.body_id = to_vector<std::int32_t>(body_id, n, "body_id");
+    std::vector<Body<Dim>> b;
+    for (const auto& [name, motion] : bodies) b.push_back({name, motion});
+    return Simulation<Dim>(config, std::move(ps), std::move(b));
+}
+
+template <int Dim>
+void bind_simulation_dim(py::module_& m, const std::string& suffix) {
+    using S = Simulation<Dim>;
+    constexpr int W = point_probe_width<Dim>();
+    constexpr int M = Dim == 2 ? 1 : 3;
+    py::class_<S>(m, ("Simulation" + suffix).c_str(), "A running WCSPH simulation.")
+        .def(py::init(&make_simulation<Dim>), py::arg("config"), py::arg("position"), py::arg("velocity"),
+             py::arg("density"), py::arg("mass"), py::arg("kind"), py::arg("body_id"), py::arg("bodies"))
+        .def("advance", &S::advance, py::arg("t_end"), py::call_guard<py::gil_scoped_release>(),
+             "Advance to time t_end (seconds); raises sphlab.errors.BlowUpError if the state becomes unphysical.")
+        .def_property_readonly("time", &S::time)
+        .def_property_readonly("step", &S::step_count)
+        .def_property_readonly("last_dt", &S::last_dt)
+        .def("refresh_pressure", &S::refresh_pressure)
+        .def("fields", [](py::object self) {
+            S& s = self.cast<S&>();
+            auto& p = s.particles();
+            py::dict d;
+            d["position"] = view<Dim>(p.position, self);
+            d["velocity"] = view<Dim>(p.velocity, self);
+            d["acceleration"] = view<Dim>(p.acceleration, self);
+            d["density"] = view(p.density, self);
+            d["pressure"] = view(p.pressure, self);
+            d["mass"] = view(p.mass, self);
+            d["smoothing_length"] = view(p.smoothing_length, self);
+            d["kind"] = view(p.kind, self);
+            d["body_id"] = view(p.body_id, self);
+            d["particle_id"] = view(p.id, self);
+            return d;
+        }, "Zero-copy views of the particle arrays in storage order (sorted by cell; use particle_id). "
+           "Views are invalidated by the next advance(): call fields() again.")
+        .def("diagnostics", [](const S& s) {
+            const auto d = s.diagnostics();
+            py::dict out;
+            out["fluid_count"] = d.fluid_count;
+            out["total_mass"] = d.total_mass;
+            out["momentum"] = Vec<Dim>(d.momentum);
+            out["kinetic_energy"] = d.kinetic_energy;
+            out["max_density_deviation"] = d.max_density_deviation;
+            return out;
+        })
+        .def("time_step_limit", [](const S& s) {
+            const auto l = s.time_step_limit();
+            py::dict out;
+            out["dt"] = l.dt; out["dt_force"] = l.dt_force; out["dt_acoustic"] = l.dt_acoustic; out["dt_viscous"] = l.dt_viscous;
+            return out;
+        })
+        .def("timings", [](const S& s) {
+            py::dict out;
+            out["sort"] = s.timings.sort; out["interaction"] = s.timings.interaction;
+            out["integration"] = s.timings.integration; out["probes"] = s.timings.probes;
+            return out;
+        }, "Wall-clock seconds spent per phase since construction.")
+        .def("set_diagnostics_interval", &S::set_diagnostics_interval, py::arg("interval"))
+        .def("add_point_probes", [](S& s, const std::string& name, const py::array_t<Real, py::array::c_style | py::array::forcecast>& points,
+                                    const Vec<Dim>& velocity, Real interval) {
+            PointProbeGroup<Dim> g;
+            g.name = name;
+            g.points = to_points<Dim>(points, "points");
+            g.point_velocity = velocity;
+            g.interval = interval;
+            s.add_point_probes(std::move(g));
+        }, py::arg("name"), py::arg("points"), py::arg("velocity"), py::arg("interval"))
+        .def("add_elevation_probes", [](S& s, const std::string& name, const py::array_t<Real, py::array::c_style | py::array::forcecast>& bases,
+                                        Real top, Real step, Real interval) {
+            ElevationProbeGroup<Dim> g;
+            g.name = name;
+            g.bases = to_points<Dim>(bases, "bases");
+            g.top = top;
+            g.step = step;
+            g.interval = interval;
+            s.add_elevation_probes(std::move(g));
+        }, py::arg("name"), py::arg("bases"), py::arg("top"), py::arg("step"), py::arg("interval"))
+        .def("take_point_probes", [](S& s) {
+            py::list out;
+            for (auto& g : s.point_probes()) {
+                const py::ssize_t ns = static_cast<py::ssize_t>(g.times.size()), np = static_cast<py::ssize_t>(g.points.size());
+                py::dict d;
+                d["name"] = g.name;
+                d["time"] = copy_reshaped(g.times, {ns});
+                d["values"] = copy_reshaped(g.values, {ns, np, W});
+                g.times.clear();
+                g.values.clear();
+                out.append(d);
+            }
+            return out;
+        }, "Samples taken since the last call: values[sample, point, (pressure, density, kernel_sum, velocity...)].")
+        .def("take_elevation_probes", [](S& s) {
+            py::list out;
+            for (auto& g : s.elevation_probes()) {
+                const py::ssize_t ns = static_cast<py::ssize_t>(g.times.size()), nl = static_cast<py::ssize_t>(g.bases.size());
+                py::dict d;
+                d["name"] = g.name;
+                d["time"] = copy_reshaped(g.times, {ns});
+                d["values"] = copy_reshaped(g.values, {ns, nl});
+                g.times.clear();
+                g.values.clear();
+                out.append(d);
+            }
+            return out;
+        })
+        .def("take_body_forces", [](S& s) {
+            auto& f = s.body_forces();
+            const py::ssize_t nr = static_cast<py::ssize_t>(f.time.size()), nb = static_cast<py::ssize_t>(s.bodies().size());
+            py::dict d;
+            d["time"] = copy_reshaped(f.time, {nr});
+            d["force"] = copy_reshaped(f.force, {nr, nb, Dim});
+            d["moment"] = copy_reshaped(f.moment, {nr, nb, M});
+            d["position"] = copy_reshaped(f.position, {nr, nb, Dim});
+            f.time.clear(); f.force.clear(); f.moment.clear(); f.position.clear();
+            return d;
+        }, "Force and moment of the fluid on each body, one record per step, since the last call.")
+        .def("take_diagnostics", [](S& s) {
+            auto& g = s.diagnostic_series();
+            const py::ssize_t ns = static_cast<py::ssize_t>(g.time.size());
+            py::dict d;
+            d["time"] = copy_reshaped(g.time, {ns});
+            d["step"] = copy_reshaped(g.step, {ns});
+            d["dt"] = copy_reshaped(g.dt, {ns});
+            d["fluid_count"] = copy_reshaped(g.fluid_count, {ns});
+            d["total_mass"] = copy_reshaped(g.total_mass, {ns});
+            d["kinetic_energy"] = copy_reshaped(g.kinetic_energy, {ns});
+            d["max_density_deviation"] = copy_reshaped(g.max_density_deviation, {ns});
+            d["momentum"] = copy_reshaped(g.momentum, {ns, Dim});
+            g.time.clear(); g.step.clear(); g.dt.clear(); g.fluid_count.clear(); g.total_mass.clear();
+            g.kinetic_energy.clear(); g.max_density_deviation.clear(); g.momentum.clear();
+            return d;
+        });
+}
+
+}  // namespace
+
+void bind_simulation(py::module_& m) {
+    // BlowUp becomes sphlab.errors.BlowUpError, carrying time, step, particle and cause.
+    py::register_exception_translator([](std::exception_ptr p) {
+        try {
+            if (p) std::rethrow_exception(p);
+        } catch (const BlowUp& e) {
+            py::object cls = py::module_::import("sphlab.errors").attr("BlowUpError");
+            py::object exc = cls(e.what(), e.time, e.step, e.particle_id, e.cause);
+            PyErr_SetObject(cls.ptr(), exc.ptr());
+        }
+    });
+    bind_simulation_dim<2>(m, "2D");
+    bind_simulation_dim<3>(m, "3D");
+}
+
+}  // namespace sphlab::bindings

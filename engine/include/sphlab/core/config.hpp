@@ -1,0 +1,56 @@
+// Run-time parameters of a simulation, one plain struct filled from the Python scene.
+#pragma once
+
+#include <array>
+#include <string>
+
+#include "sphlab/core/types.hpp"
+
+namespace sphlab {
+
+enum class KernelType { wendland, cubic_spline };
+enum class ViscosityType { none, artificial, laminar };
+enum class IntegratorType { symplectic, verlet };
+
+template <int Dim>
+struct SimConfig {
+    // Domain: particles must stay inside [lower, upper) on non-periodic axes.
+    Vec<Dim> domain_lower = Vec<Dim>::Zero();
+    Vec<Dim> domain_upper = Vec<Dim>::Ones();
+    std::array<bool, Dim> periodic{};
+
+    // Discretisation.
+    KernelType kernel = KernelType::wendland;
+    Real smoothing_length = 0.0;  // h (m); kernel support is 2h
+
+    // Fluid and equation of state (Eq. 2.28-2.29).
+    Real reference_density = 1000.0;  // rho0
+    Real gamma = 7.0;
+    Real sound_speed = 0.0;           // c_s (m/s)
+    Real background_pressure = 0.0;   // added to Eq. 2.28; keeps periodic flows free of tension
+    Vec<Dim> gravity = Vec<Dim>::Zero();
+
+    // Physics switches and their coefficients.
+    ViscosityType viscosity = ViscosityType::artificial;
+    Real artificial_alpha = 0.01;      // Eq. 2.36 (beta = 0)
+    Real kinematic_viscosity = 0.0;    // Eq. 2.46 (m^2/s)
+    bool density_diffusion = true;     // Eq. 2.37
+    Real delta = 0.1;
+    bool shifting = false;             // Lind et al. (2012) / Skillen et al. (2013) particle shifting
+    Real shifting_coefficient = 2.0;   // A in dr = -A h |u| dt grad C
+    Real shifting_surface_threshold = 1.5;  // div r below this marks a free-surface particle (no shift)
+
+    // Time integration (Eq. 2.32-2.40).
+    IntegratorType integrator = IntegratorType::symplectic;
+    int verlet_correction_interval = 40;
+    Real courant = 0.2;   // xi in Eq. 2.40
+    Real dt_min = 1e-9;   // a step below this stops the run
+    Real dt_max = 1e30;
+
+    // Blow-up detection.
+    Real max_density_deviation = 0.3;  // |rho/rho0 - 1| beyond this stops the run
+
+    int threads = 0;  // 0: OpenMP default
+};
+
+}  // namespace sphlab

@@ -1,0 +1,71 @@
+// Particle storage: a structure of arrays, one std::vector per quantity.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "sphlab/core/types.hpp"
+
+namespace sphlab {
+
+template <int Dim>
+struct ParticleSet {
+    // State (SI units).
+    std::vector<Vec<Dim>> position;      // m
+    std::vector<Vec<Dim>> velocity;      // m/s
+    std::vector<Real> density;           // kg/m^3
+    std::vector<Real> pressure;          // Pa
+    std::vector<Real> mass;              // kg
+    std::vector<Real> smoothing_length;  // m
+    std::vector<std::uint8_t> kind;      // ParticleKind
+    std::vector<std::int32_t> body_id;   // index into the body list, -1 for none
+    std::vector<std::int64_t> id;        // stable identity; storage order changes when sorted by cell
+    std::vector<Vec<Dim>> reference_position;  // position at t = 0, drives prescribed motion
+
+    // Rates from the interaction pass.
+    std::vector<Vec<Dim>> acceleration;  // m/s^2 (boundaries: force per unit mass exerted by the fluid)
+    std::vector<Real> density_rate;      // kg/m^3/s
+    std::vector<Real> max_viscous_rate;  // max_l h u_kl.x_kl/(r^2+eta^2), for Eq. 2.39 (1/s)
+    std::vector<Vec<Dim>> concentration_gradient;  // shifting only (1/m)
+    std::vector<Real> position_divergence;        // shifting only: free-surface detector
+
+    // Integrator memory: start-of-step state (symplectic, restore on blow-up) and the
+    // previous step (Verlet's leapfrog).
+    std::vector<Vec<Dim>> position_start, velocity_start, velocity_previous;
+    std::vector<Real> density_start, density_previous;
+
+    std::size_t size() const { return position.size(); }
+
+    // Applies fn to every per-particle array, so resizing and reordering cannot forget one.
+    template <class Fn>
+    void for_each_array(Fn&& fn) {
+        fn(position); fn(velocity); fn(density); fn(pressure); fn(mass); fn(smoothing_length);
+        fn(kind); fn(body_id); fn(id); fn(reference_position);
+        fn(acceleration); fn(density_rate); fn(max_viscous_rate);
+        fn(concentration_gradient); fn(position_divergence);
+        fn(position_start); fn(velocity_start); fn(velocity_previous);
+        fn(density_start); fn(density_previous);
+    }
+
+    void resize(std::size_t n) {
+        for_each_array([n](auto& a) { a.resize(n); });
+    }
+
+    // Reorders every array so that new index k holds old particle order[k].
+    void permute(const std::vector<std::uint32_t>& order);
+};
+
+template <int Dim>
+void ParticleSet<Dim>::permute(const std::vector<std::uint32_t>& order) {
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(order.size());
+    for_each_array([&](auto& a) {
+        using T = typename std::decay_t<decltype(a)>::value_type;
+        std::vector<T> tmp(a.size());
+#pragma omp parallel for schedule(static)
+        for (std::ptrdiff_t k = 0; k < n; ++k) tmp[k] = a[order[k]];
+        a.swap(tmp);
+    });
+}
+
+}  // namespace sphlab

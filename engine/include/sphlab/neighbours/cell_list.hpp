@@ -1,0 +1,179 @@
+// Cell-linked list neighbour search (cell edge >= kernel support), standalone: no physics here.
+//
+// Particles are reordered so that each cell's particles are contiguous in memory; cells are
+// numbered with x fastest, so the three cells of a row in x form one contiguous range.
+// Periodic axes wrap with the minimum-image shift; they need at least 3 cells so that no
+// neighbour cell is visited twice.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sphlab/core/types.hpp"
+
+namespace sphlab {
+
+template <int Dim>
+struct Grid {
+    Vec<Dim> lower = Vec<Dim>::Zero();
+    Vec<Dim> upper = Vec<Dim>::Ones();
+    Vec<Dim> extent = Vec<Dim>::Ones();
+    Vec<Dim> inv_cell_size = Vec<Dim>::Ones();
+    std::array<bool, Dim> periodic{};
+    std::array<int, Dim> cells{};
+    Real support = 1.0;
+
+    static Grid make(const Vec<Dim>& lower, const Vec<Dim>& upper, const std::array<bool, Dim>& periodic,
+                     Real support) {
+        Grid g;
+        g.lower = lower;
+        g.upper = upper;
+        g.extent = upper - lower;
+        g.periodic = periodic;
+        g.support = support;
+        if (!(support > 0.0)) throw std::invalid_argument("kernel support must be positive");
+        for (int a = 0; a < Dim; ++a) {
+            if (!(g.extent[a] > 0.0))
+                throw std::invalid_argument("domain upper bound must exceed lower bound on axis " + std::to_string(a));
+            const double n = std::floor(g.extent[a] / support);
+            if (n > 1e7) throw std::invalid_argument("domain too large for the kernel support (over 1e7 cells per axis)");
+            g.cells[a] = std::max(1, static_cast<int>(n));
+            if (periodic[a] && g.cells[a] < 3)
+                throw std::invalid_argument("periodic axis " + std::to_string(a) +
+                                            " must be at least 3 kernel supports long");
+            g.inv_cell_size[a] = g.cells[a] / g.extent[a];
+        }
+        return g;
+    }
+
+    std::size_t cell_count() const {
+        std::size_t n = 1;
+        for (int a = 0; a < Dim; ++a) n *= static_cast<std::size_t>(cells[a]);
+        return n;
+    }
+
+    int coordinate(Real x, int axis) const {
+        const int c = static_cast<int>(std::floor((x - lower[axis]) * inv_cell_size[axis]));
+        return std::clamp(c, 0, cells[axis] - 1);
+    }
+
+    std::size_t linear(const std::array<int, Dim>& c) const {
+        std::size_t k = static_cast<std::size_t>(c[Dim - 1]);
+        for (int a = Dim - 2; a >= 0; --a) k = k * static_cast<std::size_t>(cells[a]) + static_cast<std::size_t>(c[a]);
+        return k;
+    }
+
+    std::size_t cell_of(const Vec<Dim>& x) const {
+        std::array<int, Dim> c;
+        for (int a = 0; a < Dim; ++a) c[a] = coordinate(x[a], a);
+        return linear(c);
+    }
+};
+
+template <int Dim>
+class CellList {
+public:
+    void configure(const Grid<Dim>& grid) {
+        grid_ = grid;
+        support2_ = grid.support * grid.support;
+        cell_start_.assign(grid.cell_count() + 1, 0);
+    }
+    const Grid<Dim>& grid() const { return grid_; }
+
+    // Computes order (new index -> old index) that sorts the points by cell, stably, and the
+    // cell ranges valid once the points are stored in that order.
+    void sort(const std::vector<Vec<Dim>>& points, std::vector<std::uint32_t>& order) {
+        const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(points.size());
+        keys_.resize(points.size());
+#pragma omp parallel for schedule(static)
+        for (std::ptrdiff_t i = 0; i < n; ++i) keys_[i] = static_cast<std::uint32_t>(grid_.cell_of(points[i]));
+        std::fill(cell_start_.begin(), cell_start_.end(), 0u);
+        for (std::ptrdiff_t i = 0; i < n; ++i) ++cell_start_[keys_[i] + 1];
+        for (std::size_t c = 1; c < cell_start_.size(); ++c) cell_start_[c] += cell_start_[c - 1];
+        cursor_.assign(cell_start_.begin(), cell_start_.end() - 1);
+        order.resize(points.size());
+        for (std::ptrdiff_t i = 0; i < n; ++i) order[cursor_[keys_[i]]++] = static_cast<std::uint32_t>(i);
+    }
+
+    // Calls f(j, dx, r2) for every stored point j with |x - x_j|^2 < support^2, where dx is the
+    // minimum-image x - x_j. `points` must be the array sorted with the last sort().
+    template <class F>
+    void for_each_neighbour(const Vec<Dim>& x, const std::vector<Vec<Dim>>& points, F&& f) const {
+        std::array<int, Dim> c;
+        for (int a = 0; a < Dim; ++a) c[a] = grid_.coordinate(x[a], a);
+        std::array<int, Dim> cursor = c;  // the cell being visited; c stays the centre
+        Vec<Dim> shift = Vec<Dim>::Zero();
+        visit_axis<Dim - 1>(x, points, c, cursor, shift, f);
+    }
+
+private:
+    // Recurses over the axes from the slowest down to axis 1; axis 0 is handled as a range.
+    template <int Axis, class F>
+    void visit_axis(const Vec<Dim>& x, const std::vector<Vec<Dim>>& points, const std::array<int, Dim>& centre,
+                    std::array<int, Dim>& c, Vec<Dim>& shift, F& f) const {
+        if constexpr (Axis == 0) {
+            visit_row(x, points, centre, c, shift, f);
+        } else {
+            const int n = grid_.cells[Axis];
+            for (int o = -1; o <= 1; ++o) {
+                int k = centre[Axis] + o;
+                Real s = 0.0;
+                if (k < 0 || k >= n) {
+                    if (!grid_.periodic[Axis]) continue;
+                    s = (k < 0) ? grid_.extent[Axis] : -grid_.extent[Axis];
+                    k = (k + n) % n;
+                }
+                c[Axis] = k;
+                shift[Axis] = s;
+                visit_axis<Axis - 1>(x, points, centre, c, shift, f);
+            }
+            c[Axis] = centre[Axis];
+            shift[Axis] = 0.0;
+        }
+    }
+
+    template <class F>
+    void visit_row(const Vec<Dim>& x, const std::vector<Vec<Dim>>& points, const std::array<int, Dim>& centre,
+                   std::array<int, Dim>& c, Vec<Dim>& shift, F& f) const {
+        const int n = grid_.cells[0];
+        const int lo = centre[0] - 1, hi = centre[0] + 1;
+        if (!grid_.periodic[0] || (lo >= 0 && hi < n)) {
+            c[0] = std::max(lo, 0);
+            const std::uint32_t begin = cell_start_[grid_.linear(c)];
+            c[0] = std::min(hi, n - 1);
+            const std::uint32_t end = cell_start_[grid_.linear(c) + 1];
+            scan(x, points, begin, end, shift, f);
+        } else {
+            for (int k = lo; k <= hi; ++k) {
+                c[0] = (k + n) % n;
+                shift[0] = (k < 0) ? grid_.extent[0] : (k >= n ? -grid_.extent[0] : 0.0);
+                const std::size_t cell = grid_.linear(c);
+                scan(x, points, cell_start_[cell], cell_start_[cell + 1], shift, f);
+            }
+            shift[0] = 0.0;
+        }
+        c[0] = centre[0];
+    }
+
+    template <class F>
+    void scan(const Vec<Dim>& x, const std::vector<Vec<Dim>>& points, std::uint32_t begin, std::uint32_t end,
+              const Vec<Dim>& shift, F& f) const {
+        const Vec<Dim> xs = x + shift;
+        for (std::uint32_t j = begin; j < end; ++j) {
+            const Vec<Dim> dx = xs - points[j];
+            const Real r2 = dx.squaredNorm();
+            if (r2 < support2_) f(j, dx, r2);
+        }
+    }
+
+    Grid<Dim> grid_;
+    Real support2_ = 1.0;
+    std::vector<std::uint32_t> cell_start_, cursor_, keys_;
+};
+
+}  // namespace sphlab

@@ -1,0 +1,110 @@
+// The interaction pass: one loop over particles (gather form, no write conflicts) that fuses
+// every pairwise term the scene needs. Terms a scene does not use are removed at compile time.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+
+#include "sphlab/core/particles.hpp"
+#include "sphlab/equations/continuity.hpp"
+#include "sphlab/equations/momentum.hpp"
+#include "sphlab/neighbours/cell_list.hpp"
+#include "sphlab/solver/features.hpp"
+
+namespace sphlab {
+
+template <int Dim>
+struct InteractionParams {
+    Real h = 1.0;
+    Real eta2 = 0.01;          // (0.1 h)^2, Eq. 2.36
+    Real sound_speed = 1.0;    // c_s, constant (the reference speed of sound)
+    Real alpha = 0.0;          // Eq. 2.36
+    Real nu = 0.0;             // Eq. 2.46
+    Real delta = 0.0;          // Eq. 2.37
+    Vec<Dim> gravity = Vec<Dim>::Zero();
+};
+
+template <int Dim>
+using InteractionFn = void (*)(ParticleSet<Dim>&, const CellList<Dim>&, const InteractionParams<Dim>&);
+
+// Fluid particles get the full right-hand side of Eq. 2.37 and Eq. 2.26/2.36/2.46 plus gravity.
+// Boundary particles (dynamic boundaries, Sec. 2.5.1) get the continuity rate from fluid
+// neighbours; those belonging to a body also get the fluid force per unit mass, so that the body
+// force is the exact opposite of what the body exerts on the fluid.
+template <int Dim, class Kernel, class F>
+void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, const InteractionParams<Dim>& prm) {
+    const Kernel kernel(prm.h);
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps.size());
+    const Real eta2 = prm.eta2;
+    const Real two_delta_h_c = 2.0 * prm.delta * prm.h * prm.sound_speed;
+    const Real alpha_c_h = prm.alpha * prm.sound_speed * prm.h;
+    const Real four_nu = 4.0 * prm.nu;
+
+    const auto& pos = ps.position;
+    const auto& vel = ps.velocity;
+    const Real* rho = ps.density.data();
+    const Real* mass = ps.mass.data();
+    const std::uint8_t* kind = ps.kind.data();
+
+    // P/rho^2 once per particle instead of once per pair.
+    // (thread_local: concurrent simulations in one process must not share it; the pointer is
+    // taken here because OpenMP workers would see their own, empty, thread_local copy.)
+    static thread_local std::vector<Real> p_over_rho2;
+    p_over_rho2.resize(ps.size());
+    Real* pr2 = p_over_rho2.data();
+    const Real* pressure = ps.pressure.data();
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t i = 0; i < n; ++i) pr2[i] = pressure[i] / (rho[i] * rho[i]);
+
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+        const bool fluid_i = is_fluid(kind[i]);
+        const bool force_i = fluid_i || ps.body_id[i] >= 0;
+        const Vec<Dim> x_i = pos[i];
+        const Vec<Dim> v_i = vel[i];
+        const Real rho_i = rho[i];
+        const Real pr2_i = pr2[i];
+        Vec<Dim> acc = Vec<Dim>::Zero();
+        Vec<Dim> grad_c = Vec<Dim>::Zero();
+        Real drho = 0.0, visc_rate = 0.0, divergence = 0.0;
+
+        cells.for_each_neighbour(x_i, pos, [&](std::uint32_t j, const Vec<Dim>& dx, Real r2) {
+            const bool fluid_j = is_fluid(kind[j]);
+            if (!fluid_i && !fluid_j) return;  // boundaries see only fluid
+            const Vec<Dim> grad_w = dx * kernel.gradient_factor(std::sqrt(r2));
+            const Vec<Dim> u_ij = v_i - vel[j];
+            const Real m_j = mass[j];
+            const Real u_dot_x = u_ij.dot(dx);
+            drho += continuity_rate<Dim>(m_j, u_ij, grad_w);
+            visc_rate = std::max(visc_rate, u_dot_x / (r2 + eta2));
+            if constexpr (F::density_diffusion) {
+                if (fluid_i && fluid_j)
+                    drho += density_diffusion_rate(two_delta_h_c, m_j, rho_i, rho[j], dx.dot(grad_w), r2, eta2);
+            }
+            if (!force_i) return;
+            Real s = pressure_term(m_j, pr2_i, pr2[j]);
+            if constexpr (F::viscosity == ViscosityType::artificial)
+                s += artificial_viscosity_term(alpha_c_h, m_j, rho_i, rho[j], u_dot_x, r2, eta2);
+            acc += s * grad_w;
+            if constexpr (F::viscosity == ViscosityType::laminar)
+                acc += laminar_viscosity_term(four_nu, m_j, rho_i, rho[j], dx.dot(grad_w), r2, eta2) * u_ij;
+            if constexpr (F::shifting) {
+                const Real v_j = m_j / rho[j];
+                grad_c += v_j * grad_w;
+                divergence -= v_j * dx.dot(grad_w);
+            }
+        });
+
+        if (fluid_i) acc += prm.gravity;
+        ps.acceleration[i] = acc;
+        ps.density_rate[i] = drho;
+        ps.max_viscous_rate[i] = visc_rate;
+        if constexpr (F::shifting) {
+            ps.concentration_gradient[i] = grad_c;
+            ps.position_divergence[i] = divergence;
+        }
+    }
+}
+
+}  // namespace sphlab

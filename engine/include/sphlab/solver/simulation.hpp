@@ -1,0 +1,123 @@
+// A running simulation: particles, bodies, probes and the time loop that advances them.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sphlab/bodies/motion.hpp"
+#include "sphlab/core/config.hpp"
+#include "sphlab/core/particles.hpp"
+#include "sphlab/equations/equation_of_state.hpp"
+#include "sphlab/neighbours/cell_list.hpp"
+#include "sphlab/probes/probes.hpp"
+#include "sphlab/solver/diagnostics.hpp"
+#include "sphlab/solver/interaction.hpp"
+#include "sphlab/solver/time_step.hpp"
+
+namespace sphlab {
+
+template <int Dim>
+struct Body {
+    std::string name;
+    Motion<Dim> motion;
+};
+
+// Force and moment the fluid exerts on each body, one record per step (at the time of the
+// state the force was evaluated on). Moments are about the body's current reference point.
+template <int Dim>
+struct BodyForceSeries {
+    std::vector<Real> time;
+    std::vector<Real> force;     // [record][body][Dim]
+    std::vector<Real> moment;    // [record][body][1 in 2-D, 3 in 3-D]
+    std::vector<Real> position;  // [record][body][Dim], reference point c + d(t)
+};
+
+template <int Dim>
+struct DiagnosticSeries {
+    Real interval = 0.0;
+    Real next_time = 0.0;
+    std::vector<Real> time, dt, total_mass, kinetic_energy, max_density_deviation;
+    std::vector<std::int64_t> step, fluid_count;
+    std::vector<Real> momentum;  // [sample][Dim]
+};
+
+// Raised (as sphlab.BlowUpError in Python) when the state becomes unphysical. The simulation
+// is left at the last good state.
+struct BlowUp : std::runtime_error {
+    Real time;
+    std::int64_t step;
+    std::int64_t particle_id;
+    std::string cause;
+    BlowUp(Real t, std::int64_t s, std::int64_t pid, const std::string& why);
+};
+
+template <int Dim>
+class Simulation {
+public:
+    Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> particles, std::vector<Body<Dim>> bodies);
+
+    // Advances until time t_end (the last step is shortened to land on it); throws BlowUp.
+    void advance(Real t_end);
+
+    Real time() const { return time_; }
+    std::int64_t step_count() const { return step_; }
+    Real last_dt() const { return last_dt_; }
+    const SimConfig<Dim>& config() const { return config_; }
+    ParticleSet<Dim>& particles() { return ps_; }
+    const std::vector<Body<Dim>>& bodies() const { return bodies_; }
+    Diagnostics<Dim> diagnostics() const { return compute_diagnostics(ps_, config_.reference_density); }
+    TimeStepLimit time_step_limit() const { return limit_; }
+
+    void add_point_probes(PointProbeGroup<Dim> group);
+    void add_elevation_probes(ElevationProbeGroup<Dim> group);
+    void set_diagnostics_interval(Real interval);
+    std::vector<PointProbeGroup<Dim>>& point_probes() { return point_probes_; }
+    std::vector<ElevationProbeGroup<Dim>>& elevation_probes() { return elevation_probes_; }
+    BodyForceSeries<Dim>& body_forces() { return body_forces_; }
+    DiagnosticSeries<Dim>& diagnostic_series() { return diagnostic_series_; }
+
+    // Wall-clock seconds spent per phase since construction.
+    struct Timings { double sort = 0, interaction = 0, integration = 0, probes = 0; } timings;
+
+    // Re-evaluates pressure from density (after density was edited from Python).
+    void refresh_pressure();
+
+private:
+    void sort_particles();
+    void interact();
+    void step();
+    void symplectic_step(Real dt);
+    void verlet_step(Real dt);
+    void move_bodies(Real t);
+    void finish_update(std::ptrdiff_t i);
+    void record_body_forces(Real t);
+    void sample(bool force);
+    void restore_start_state();
+    void apply_shifting(Real dt);
+
+    SimConfig<Dim> config_;
+    ParticleSet<Dim> ps_;
+    std::vector<Body<Dim>> bodies_;
+    TaitEOS eos_;
+    InteractionParams<Dim> params_;
+    InteractionFn<Dim> interaction_ = nullptr;
+    CellList<Dim> cells_;
+    std::vector<std::uint32_t> order_;
+    bool any_moving_ = false;
+    Real time_ = 0.0;
+    Real last_dt_ = 0.0;
+    std::int64_t step_ = 0;
+    std::int64_t verlet_counter_ = 0;
+    TimeStepLimit limit_;
+    std::vector<PointProbeGroup<Dim>> point_probes_;
+    std::vector<ElevationProbeGroup<Dim>> elevation_probes_;
+    BodyForceSeries<Dim> body_forces_;
+    DiagnosticSeries<Dim> diagnostic_series_;
+};
+
+extern template class Simulation<2>;
+extern template class Simulation<3>;
+
+}  // namespace sphlab

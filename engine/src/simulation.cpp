@@ -1,0 +1,377 @@
+#include "sphlab/solver/simulation.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "sphlab/equations/shifting.hpp"
+#include "sphlab/kernels/cubic_spline.hpp"
+#include "sphlab/kernels/wendland.hpp"
+#include "sphlab/solver/dispatch.hpp"
+
+namespace sphlab {
+
+namespace {
+
+std::string blow_up_message(Real t, std::int64_t s, std::int64_t pid, const std::string& why) {
+    std::ostringstream m;
+    m << "simulation stopped at t = " << t << " s (step " << s << "), particle id " << pid << ": " << why;
+    return m.str();
+}
+
+void require(bool ok, const std::string& field, const std::string& what) {
+    if (!ok) throw std::invalid_argument(field + ": " + what);
+}
+
+// Calls fn(kernel) with the scene's kernel type: probes are not hot, so a switch is enough.
+template <int Dim, class Fn>
+void with_kernel(KernelType type, Real h, Fn&& fn) {
+    if (type == KernelType::wendland) fn(WendlandC2<Dim>(h));
+    else fn(CubicSpline<Dim>(h));
+}
+
+}  // namespace
+
+BlowUp::BlowUp(Real t, std::int64_t s, std::int64_t pid, const std::string& why)
+    : std::runtime_error(blow_up_message(t, s, pid, why)), time(t), step(s), particle_id(pid), cause(why) {}
+
+template <int Dim>
+Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> particles, std::vector<Body<Dim>> bodies)
+    : config_(config), ps_(std::move(particles)), bodies_(std::move(bodies)) {
+    const auto& c = config_;
+    require(c.smoothing_length > 0.0 && std::isfinite(c.smoothing_length), "smoothing_length", "must be positive");
+    require(c.sound_speed > 0.0 && std::isfinite(c.sound_speed), "sound_speed", "must be positive");
+    require(c.reference_density > 0.0, "reference_density", "must be positive");
+    require(c.gamma > 0.0, "gamma", "must be positive");
+    require(c.courant > 0.0 && c.courant <= 1.0, "courant", "must lie in (0, 1]");
+    require(c.dt_min > 0.0 && c.dt_max > c.dt_min, "dt_min", "must be positive and below dt_max");
+    require(c.verlet_correction_interval >= 1, "verlet_correction_interval", "must be >= 1");
+    require(c.max_density_deviation > 0.0, "max_density_deviation", "must be positive");
+    require(c.viscosity != ViscosityType::laminar || c.kinematic_viscosity > 0.0, "kinematic_viscosity",
+            "must be positive for laminar viscosity");
+    require(c.artificial_alpha >= 0.0 && c.delta >= 0.0, "artificial_alpha/delta", "must be non-negative");
+    const std::size_t n = ps_.position.size();
+    require(n > 0, "particles", "the scene has no particles");
+    require(ps_.velocity.size() == n && ps_.density.size() == n && ps_.mass.size() == n && ps_.kind.size() == n &&
+                ps_.body_id.size() == n,
+            "particles", "all particle arrays must have the same length");
+    ps_.smoothing_length.assign(n, c.smoothing_length);  // uniform resolution for now
+    ps_.pressure.resize(n);
+    if (ps_.id.size() != n) {
+        ps_.id.resize(n);
+        for (std::size_t i = 0; i < n; ++i) ps_.id[i] = static_cast<std::int64_t>(i);
+    }
+    ps_.reference_position = ps_.position;
+    ps_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        require(ps_.kind[i] <= 2, "kind", "particle kind must be fluid, fixed_boundary or moving_boundary");
+        require(ps_.body_id[i] < static_cast<std::int32_t>(bodies_.size()), "body_id", "refers to a missing body");
+        require(ps_.kind[i] != static_cast<std::uint8_t>(ParticleKind::moving_boundary) || ps_.body_id[i] >= 0,
+                "body_id", "a moving boundary particle must belong to a body");
+        require(ps_.mass[i] > 0.0 && ps_.density[i] > 0.0, "mass/density", "must be positive");
+        for (int a = 0; a < Dim; ++a) {
+            const Real x = ps_.position[i][a];
+            require(std::isfinite(x) && x >= c.domain_lower[a] && x < c.domain_upper[a], "position",
+                    "particle " + std::to_string(i) + " lies outside the domain on axis " + std::to_string(a));
+        }
+    }
+    for (const auto& b : bodies_) {
+        b.motion.validate();
+        any_moving_ = any_moving_ || b.motion.type != MotionType::fixed;
+    }
+
+    eos_ = TaitEOS(c.reference_density, c.gamma, c.sound_speed, c.background_pressure);
+    params_.h = c.smoothing_length;
+    params_.eta2 = 0.01 * c.smoothing_length * c.smoothing_length;
+    params_.sound_speed = c.sound_speed;
+    params_.alpha = c.artificial_alpha;
+    params_.nu = c.kinematic_viscosity;
+    params_.delta = c.delta;
+    params_.gravity = c.gravity;
+    interaction_ = select_interaction<Dim>({c.kernel, c.viscosity, c.density_diffusion, c.shifting});
+    cells_.configure(Grid<Dim>::make(c.domain_lower, c.domain_upper, c.periodic, 2.0 * c.smoothing_length));
+
+    move_bodies(0.0);
+    refresh_pressure();
+    sort_particles();  // a valid cell list before the first probe sample
+    ps_.velocity_previous = ps_.velocity;
+    ps_.density_previous = ps_.density;
+}
+
+template <int Dim>
+void Simulation<Dim>::refresh_pressure() {
+    for (std::size_t i = 0; i < ps_.size(); ++i) ps_.pressure[i] = eos_.pressure(ps_.density[i]);
+}
+
+template <int Dim>
+void Simulation<Dim>::add_point_probes(PointProbeGroup<Dim> group) {
+    require(group.interval > 0.0, "interval", "probe sampling interval must be positive");
+    group.next_time = time_;
+    point_probes_.push_back(std::move(group));
+}
+
+template <int Dim>
+void Simulation<Dim>::add_elevation_probes(ElevationProbeGroup<Dim> group) {
+    require(group.interval > 0.0 && group.step > 0.0, "interval/step", "must be positive");
+    group.next_time = time_;
+    elevation_probes_.push_back(std::move(group));
+}
+
+template <int Dim>
+void Simulation<Dim>::set_diagnostics_interval(Real interval) {
+    require(interval > 0.0, "interval", "diagnostics interval must be positive");
+    diagnostic_series_.interval = interval;
+    diagnostic_series_.next_time = time_;
+}
+
+template <int Dim>
+void Simulation<Dim>::advance(Real t_end) {
+    require(std::isfinite(t_end) && t_end >= time_, "t_end", "must be finite and not before the current time");
+    if (config_.threads > 0) omp_set_num_threads(config_.threads);
+    sample(false);
+    const Real tolerance = 1e-12 * std::max<Real>(1.0, std::abs(t_end));
+    while (time_ < t_end - tolerance) {
+        sort_particles();
+        interact();
+        limit_ = compute_time_step(ps_, params_.h, params_.sound_speed, config_.courant, params_.nu);
+        Real dt = std::min(limit_.dt, config_.dt_max);
+        if (!std::isfinite(dt)) {
+            const auto k = largest_acceleration(ps_);
+            throw BlowUp(time_, step_, k >= 0 ? ps_.id[k] : -1,
+                         "non-finite acceleration: the scheme became unstable; reduce the Courant number");
+        }
+        if (dt < config_.dt_min) {
+            const auto k = largest_acceleration(ps_);
+            std::ostringstream why;
+            why << "time step " << dt << " s fell below dt_min = " << config_.dt_min
+                << " s (force limit " << limit_.dt_force << " s, acoustic limit " << limit_.dt_acoustic
+                << " s): particles are colliding or accelerating without bound";
+            throw BlowUp(time_, step_, k >= 0 ? ps_.id[k] : -1, why.str());
+        }
+        dt = std::min(dt, t_end - time_);
+        const double t0 = omp_get_wtime();
+        if (config_.integrator == IntegratorType::symplectic) symplectic_step(dt);
+        else verlet_step(dt);
+        const Failure f = check_state<Dim>(ps_, config_.reference_density, config_.max_density_deviation,
+                                      config_.domain_lower, config_.domain_upper, config_.periodic);
+        timings.integration += omp_get_wtime() - t0;
+        if (f.failed) {
+            restore_start_state();
+            throw BlowUp(time_ + dt, step_ + 1, f.particle_id, f.cause);
+        }
+        time_ += dt;
+        last_dt_ = dt;
+        ++step_;
+        sample(false);
+    }
+}
+
+template <int Dim>
+void Simulation<Dim>::sort_particles() {
+    const double t0 = omp_get_wtime();
+    cells_.sort(ps_.position, order_);
+    ps_.permute(order_);
+    timings.sort += omp_get_wtime() - t0;
+}
+
+template <int Dim>
+void Simulation<Dim>::interact() {
+    const double t0 = omp_get_wtime();
+    interaction_(ps_, cells_, params_);
+    timings.interaction += omp_get_wtime() - t0;
+}
+
+template <int Dim>
+void Simulation<Dim>::finish_update(std::ptrdiff_t i) {
+    if (!is_fluid(ps_.kind[i])) ps_.density[i] = std::max(ps_.density[i], config_.reference_density);  // no suction
+    ps_.pressure[i] = eos_.pressure(ps_.density[i]);
+    for (int a = 0; a < Dim; ++a) {
+        if (!config_.periodic[a]) continue;
+        const Real L = config_.domain_upper[a] - config_.domain_lower[a];
+        Real& x = ps_.position[i][a];
+        if (x < config_.domain_lower[a]) x += L;
+        else if (x >= config_.domain_upper[a]) x -= L;
+    }
+}
+
+// Symplectic predictor-corrector (Eq. 2.32-2.35 in the DualSPHysics form).
+template <int Dim>
+void Simulation<Dim>::symplectic_step(Real dt) {
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps_.size());
+    const Real half = 0.5 * dt;
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+        ps_.position_start[i] = ps_.position[i];
+        ps_.velocity_start[i] = ps_.velocity[i];
+        ps_.density_start[i] = ps_.density[i];
+        if (is_fluid(ps_.kind[i])) {
+            ps_.position[i] += half * ps_.velocity[i];
+            ps_.velocity[i] += half * ps_.acceleration[i];
+        }
+        ps_.density[i] += half * ps_.density_rate[i];
+        finish_update(i);
+    }
+    move_bodies(time_ + half);
+    interact();
+    record_body_forces(time_ + half);
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+        const Real eps = -ps_.density_rate[i] / ps_.density[i] * dt;
+        ps_.density[i] = ps_.density_start[i] * (2.0 - eps) / (2.0 + eps);
+        if (is_fluid(ps_.kind[i])) {
+            ps_.velocity[i] = ps_.velocity_start[i] + dt * ps_.acceleration[i];
+            ps_.position[i] = ps_.position_start[i] + half * (ps_.velocity[i] + ps_.velocity_start[i]);
+        }
+        finish_update(i);
+    }
+    if (config_.shifting) apply_shifting(dt);
+    move_bodies(time_ + dt);
+}
+
+// Verlet scheme with an Euler step every verlet_correction_interval steps (DualSPHysics form).
+template <int Dim>
+void Simulation<Dim>::verlet_step(Real dt) {
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps_.size());
+    const bool euler = (verlet_counter_ % config_.verlet_correction_interval) == 0;
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+        ps_.position_start[i] = ps_.position[i];
+        ps_.velocity_start[i] = ps_.velocity[i];
+        ps_.density_start[i] = ps_.density[i];
+        const Real rho_base = euler ? ps_.density[i] : ps_.density_previous[i];
+        ps_.density_previous[i] = ps_.density[i];
+        ps_.density[i] = rho_base + (euler ? dt : 2.0 * dt) * ps_.density_rate[i];
+        if (is_fluid(ps_.kind[i])) {
+            const Vec<Dim> v_base = euler ? ps_.velocity[i] : ps_.velocity_previous[i];
+            ps_.position[i] += dt * ps_.velocity[i] + (0.5 * dt * dt) * ps_.acceleration[i];
+            ps_.velocity_previous[i] = ps_.velocity[i];
+            ps_.velocity[i] = v_base + (euler ? dt : 2.0 * dt) * ps_.acceleration[i];
+        }
+        finish_update(i);
+    }
+    record_body_forces(time_);
+    if (config_.shifting) apply_shifting(dt);
+    move_bodies(time_ + dt);
+    ++verlet_counter_;
+}
+
+template <int Dim>
+void Simulation<Dim>::apply_shifting(Real dt) {
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps_.size());
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+        if (!is_fluid(ps_.kind[i])) continue;
+        ps_.position[i] += shifting_displacement<Dim>(config_.shifting_coefficient, params_.h, ps_.velocity[i], dt,
+                                                      ps_.concentration_gradient[i], ps_.position_divergence[i],
+                                                      config_.shifting_surface_threshold);
+        finish_update(i);
+    }
+}
+
+template <int Dim>
+void Simulation<Dim>::restore_start_state() {
+    ps_.position = ps_.position_start;
+    ps_.velocity = ps_.velocity_start;
+    ps_.density = ps_.density_start;
+    refresh_pressure();
+}
+
+template <int Dim>
+void Simulation<Dim>::move_bodies(Real t) {
+    if (!any_moving_) return;
+    std::vector<Pose<Dim>> poses;
+    for (const auto& b : bodies_) poses.push_back(b.motion.pose(t));
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps_.size());
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+        if (ps_.kind[i] != static_cast<std::uint8_t>(ParticleKind::moving_boundary)) continue;
+        const auto& body = bodies_[ps_.body_id[i]];
+        const Pose<Dim>& p = poses[ps_.body_id[i]];
+        const Vec<Dim> c = body.motion.centre;
+        const Vec<Dim> r = p.rotation * (ps_.reference_position[i] - c);
+        ps_.position[i] = c + p.displacement + r;
+        ps_.velocity[i] = p.point_velocity(r);
+    }
+}
+
+template <int Dim>
+void Simulation<Dim>::record_body_forces(Real t) {
+    if (bodies_.empty()) return;
+    constexpr int M = Dim == 2 ? 1 : 3;
+    const std::size_t nb = bodies_.size();
+    std::vector<Vec<Dim>> force(nb, Vec<Dim>::Zero());
+    std::vector<Vec<3>> moment(nb, Vec<3>::Zero());
+    std::vector<Vec<Dim>> ref(nb);
+    for (std::size_t b = 0; b < nb; ++b) ref[b] = bodies_[b].motion.centre + bodies_[b].motion.pose(t).displacement;
+    for (std::size_t i = 0; i < ps_.size(); ++i) {  // serial: fixed summation order
+        const std::int32_t b = ps_.body_id[i];
+        if (b < 0) continue;
+        const Vec<Dim> f = ps_.mass[i] * ps_.acceleration[i];
+        const Vec<Dim> r = ps_.position[i] - ref[b];
+        force[b] += f;
+        if constexpr (Dim == 2) moment[b][0] += r[0] * f[1] - r[1] * f[0];  // counter-clockwise in (x, z)
+        else moment[b] += r.cross(f);
+    }
+    auto& s = body_forces_;
+    s.time.push_back(t);
+    for (std::size_t b = 0; b < nb; ++b) {
+        for (int a = 0; a < Dim; ++a) s.force.push_back(force[b][a]);
+        for (int a = 0; a < M; ++a) s.moment.push_back(moment[b][a]);
+        for (int a = 0; a < Dim; ++a) s.position.push_back(ref[b][a]);
+    }
+}
+
+template <int Dim>
+void Simulation<Dim>::sample(bool force) {
+    const double t0 = omp_get_wtime();
+    const Real slack = 1e-9;
+    auto due = [&](Real next, Real interval) { return force || time_ >= next - slack * interval; };
+    auto next_after = [&](Real interval) { return interval * (std::floor(time_ / interval + slack) + 1.0); };
+
+    auto& d = diagnostic_series_;
+    if (d.interval > 0.0 && due(d.next_time, d.interval)) {
+        const auto diag = diagnostics();
+        d.time.push_back(time_);
+        d.step.push_back(step_);
+        d.dt.push_back(last_dt_);
+        d.fluid_count.push_back(static_cast<std::int64_t>(diag.fluid_count));
+        d.total_mass.push_back(diag.total_mass);
+        d.kinetic_energy.push_back(diag.kinetic_energy);
+        d.max_density_deviation.push_back(diag.max_density_deviation);
+        for (int a = 0; a < Dim; ++a) d.momentum.push_back(diag.momentum[a]);
+        d.next_time = next_after(d.interval);
+    }
+    with_kernel<Dim>(config_.kernel, params_.h, [&](const auto& kernel) {
+        for (auto& g : point_probes_) {
+            if (!due(g.next_time, g.interval)) continue;
+            const std::size_t base = g.values.size();
+            const std::ptrdiff_t np = static_cast<std::ptrdiff_t>(g.points.size());
+            g.values.resize(base + g.points.size() * point_probe_width<Dim>());
+#pragma omp parallel for schedule(static)
+            for (std::ptrdiff_t k = 0; k < np; ++k)
+                interpolate_point(ps_, cells_, kernel, Vec<Dim>(g.points[k] + time_ * g.point_velocity),
+                                  &g.values[base + k * point_probe_width<Dim>()]);
+            g.times.push_back(time_);
+            g.next_time = next_after(g.interval);
+        }
+        for (auto& g : elevation_probes_) {
+            if (!due(g.next_time, g.interval)) continue;
+            const std::size_t base = g.values.size();
+            const std::ptrdiff_t nl = static_cast<std::ptrdiff_t>(g.bases.size());
+            g.values.resize(base + g.bases.size());
+#pragma omp parallel for schedule(static)
+            for (std::ptrdiff_t k = 0; k < nl; ++k)
+                g.values[base + k] = free_surface_elevation(ps_, cells_, kernel, g.bases[k], g.top, g.step);
+            g.times.push_back(time_);
+            g.next_time = next_after(g.interval);
+        }
+    });
+    timings.probes += omp_get_wtime() - t0;
+}
+
+template class Simulation<2>;
+template class Simulation<3>;
+
+}  // namespace sphlab

@@ -1,0 +1,170 @@
+"""Translate a validated :class:`~sphlab.scene.Scene` into a compiled engine simulation."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from sphlab.scene import (ArtificialViscosity, ConstantVelocity, ElevationProbes, LaminarViscosity, Oscillation,
+                          PointProbes, Rotation, Scene, TabulatedMotion)
+
+# libgomp's default spin-wait (300k spins) collapses throughput when another process holds a
+# core, while a passive wait costs ~0.1 ms per parallel region on this VM. A short spin is the
+# measured compromise (README, "Threads on a shared machine"). Must precede the engine import.
+os.environ.setdefault("GOMP_SPINCOUNT", "10000")
+
+from sphlab import _engine  # noqa: E402
+
+FLUID, FIXED_BOUNDARY, MOVING_BOUNDARY = 0, 1, 2
+
+
+@dataclass
+class EngineHandle:
+    """A compiled simulation plus what is needed to label its output."""
+
+    simulation: object
+    scene: Scene
+    threads: int
+    body_names: list[str]
+    probe_points: dict[str, np.ndarray]  # name -> (N, Dim) points (or elevation line positions)
+
+
+def default_gravity(dim: int) -> np.ndarray:
+    g = np.zeros(dim)
+    g[-1] = -9.81
+    return g
+
+
+def _motion(engine_motion_cls, motion, centre: np.ndarray, dim: int):
+    m = engine_motion_cls()
+    m.centre = centre
+    if motion is None:
+        m.type = _engine.MotionType.fixed
+    elif isinstance(motion, ConstantVelocity):
+        m.type = _engine.MotionType.constant_velocity
+        m.velocity = np.asarray(motion.velocity, float)
+    elif isinstance(motion, Oscillation):
+        m.type = _engine.MotionType.oscillation
+        m.amplitude = np.asarray(motion.amplitude, float)
+        m.angular_frequency = float(motion.angular_frequency)
+        m.phase = float(motion.phase)
+    elif isinstance(motion, Rotation):
+        m.type = _engine.MotionType.rotation
+        m.centre = np.asarray(motion.centre, float)
+        m.rotation_rate = float(motion.rate)
+        m.axis = np.asarray(motion.axis, float)
+    elif isinstance(motion, TabulatedMotion):
+        m.type = _engine.MotionType.tabulated
+        m.table_time = [float(t) for t in motion.times]
+        m.table_displacement = [np.asarray(d, float) for d in motion.displacements]
+        m.table_angle = [] if motion.angles is None else [float(a) for a in motion.angles]
+        if motion.centre is not None:
+            m.centre = np.asarray(motion.centre, float)
+        m.axis = np.asarray(motion.axis, float)
+    return m
+
+
+def initial_density(scene: Scene, z: np.ndarray) -> np.ndarray:
+    """rho0, or the Tait density of the hydrostatic pressure below ``hydrostatic_surface``."""
+    p = scene.physics
+    rho = np.full(z.shape, p.reference_density)
+    if scene.hydrostatic_surface is None:
+        return rho
+    g = np.linalg.norm(p.gravity if p.gravity is not None else default_gravity(scene.dimension))
+    depth = np.clip(scene.hydrostatic_surface - z, 0.0, None)
+    c = p.sound_speed_value
+    b = p.reference_density * c * c / p.gamma
+    return p.reference_density * (1.0 + p.reference_density * g * depth / b) ** (1.0 / p.gamma)
+
+
+def make_config(scene: Scene, threads: int):
+    dim = scene.dimension
+    p = scene.physics
+    cfg = _engine.SimConfig2D() if dim == 2 else _engine.SimConfig3D()
+    cfg.domain_lower = np.asarray(scene.domain.lower, float)
+    cfg.domain_upper = np.asarray(scene.domain.upper, float)
+    cfg.periodic = list(scene.domain.periodic or (False,) * dim)
+    cfg.kernel = getattr(_engine.KernelType, p.kernel)
+    cfg.smoothing_length = scene.smoothing_length
+    cfg.reference_density = p.reference_density
+    cfg.gamma = p.gamma
+    cfg.sound_speed = p.sound_speed_value
+    cfg.background_pressure = p.background_pressure
+    cfg.gravity = np.asarray(p.gravity if p.gravity is not None else default_gravity(dim), float)
+    if isinstance(p.viscosity, ArtificialViscosity):
+        cfg.viscosity = _engine.ViscosityType.artificial
+        cfg.artificial_alpha = p.viscosity.alpha
+    elif isinstance(p.viscosity, LaminarViscosity):
+        cfg.viscosity = _engine.ViscosityType.laminar
+        cfg.kinematic_viscosity = p.viscosity.kinematic_viscosity
+    else:
+        cfg.viscosity = _engine.ViscosityType.none
+    cfg.density_diffusion = p.density_diffusion is not None and p.density_diffusion > 0
+    cfg.delta = p.density_diffusion or 0.0
+    cfg.shifting = p.shifting is not None
+    if p.shifting is not None:
+        cfg.shifting_coefficient = p.shifting.coefficient
+        cfg.shifting_surface_threshold = (p.shifting.surface_threshold if p.shifting.surface_threshold is not None
+                                          else (1.5 if dim == 2 else 2.75))
+    cfg.integrator = getattr(_engine.IntegratorType, p.integrator)
+    cfg.verlet_correction_interval = p.verlet_correction_interval
+    cfg.courant = p.courant
+    cfg.dt_min = p.dt_min
+    cfg.max_density_deviation = p.max_density_deviation
+    cfg.threads = threads
+    return cfg
+
+
+def build_simulation(scene: Scene, threads: int | None = None) -> EngineHandle:
+    """Validate ``scene`` and construct the engine simulation (particles in scene order)."""
+    scene.validate()
+    dim = scene.dimension
+    threads = int(threads or os.cpu_count() or 1)
+    mass = scene.physics.reference_density * scene.particle_spacing ** dim
+    pos, vel, kind, body = [], [], [], []
+    for f in scene.fluids:
+        pts = np.asarray(f.points, float)
+        pos.append(pts)
+        v = np.zeros_like(pts) if f.velocity is None else np.broadcast_to(np.asarray(f.velocity, float), pts.shape)
+        vel.append(v)
+        kind.append(np.full(len(pts), FLUID, np.uint8))
+        body.append(np.full(len(pts), -1, np.int32))
+    for w in scene.walls:
+        pts = np.asarray(w.points, float)
+        pos.append(pts)
+        vel.append(np.zeros_like(pts))
+        kind.append(np.full(len(pts), FIXED_BOUNDARY, np.uint8))
+        body.append(np.full(len(pts), -1, np.int32))
+    motion_cls = _engine.Motion2D if dim == 2 else _engine.Motion3D
+    bodies = []
+    for k, b in enumerate(scene.bodies):
+        pts = np.asarray(b.points, float)
+        centre = np.asarray(b.reference_point, float) if b.reference_point is not None else pts.mean(axis=0)
+        bodies.append((b.name, _motion(motion_cls, b.motion, centre, dim)))
+        pos.append(pts)
+        vel.append(np.zeros_like(pts))
+        kind.append(np.full(len(pts), FIXED_BOUNDARY if b.motion is None else MOVING_BOUNDARY, np.uint8))
+        body.append(np.full(len(pts), k, np.int32))
+    position = np.ascontiguousarray(np.concatenate(pos))
+    density = initial_density(scene, position[:, -1])
+    sim_cls = _engine.Simulation2D if dim == 2 else _engine.Simulation3D
+    sim = sim_cls(make_config(scene, threads), position, np.ascontiguousarray(np.concatenate(vel)), density,
+                  np.full(len(position), mass), np.concatenate(kind), np.concatenate(body), bodies)
+
+    probe_points: dict[str, np.ndarray] = {}
+    for pr in scene.probes:
+        if isinstance(pr, PointProbes):
+            pts = np.ascontiguousarray(np.asarray(pr.points, float))
+            u = np.zeros(dim) if pr.velocity is None else np.asarray(pr.velocity, float)
+            sim.add_point_probes(pr.name, pts, u, pr.interval)
+        elif isinstance(pr, ElevationProbes):
+            pts = np.asarray(pr.positions, float).reshape(-1, dim - 1)
+            bases = np.column_stack([pts, np.full(len(pts), pr.bottom)])
+            step = pr.step if pr.step is not None else scene.particle_spacing / 4
+            sim.add_elevation_probes(pr.name, np.ascontiguousarray(bases), pr.top, step, pr.interval)
+        probe_points[pr.name] = pts
+    interval = scene.output.diagnostics_interval or scene.end_time / 200
+    sim.set_diagnostics_interval(interval)
+    return EngineHandle(sim, scene, threads, [b.name for b in scene.bodies], probe_points)

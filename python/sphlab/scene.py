@@ -1,0 +1,257 @@
+"""Declarative scenes: typed dataclasses describing what to simulate.
+
+A :class:`Scene` holds the particle spacing, the domain, fluid blocks, walls, bodies with their
+motions, probes, physics options and output requests. :meth:`Scene.validate` checks it before the
+engine sees it and raises :class:`~sphlab.errors.SceneError` naming the field and the fix.
+Coordinates are (x, z) in 2-D and (x, y, z) in 3-D; the last axis is vertical.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal, Sequence
+
+import numpy as np
+
+from sphlab.errors import SceneError
+
+KERNELS = ("wendland", "cubic_spline")
+INTEGRATORS = ("symplectic", "verlet")
+
+# ---------------------------------------------------------------------------------------------
+# Motions of bodies
+
+
+@dataclass(frozen=True)
+class ConstantVelocity:
+    """Translation at a constant velocity (m/s)."""
+
+    velocity: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Oscillation:
+    """Sinusoidal translation d(t) = amplitude (sin(omega t + phase) - sin(phase)), Eq. 4.1."""
+
+    amplitude: tuple[float, ...]  # m, per axis
+    angular_frequency: float      # rad/s
+    phase: float = 0.0            # rad
+
+
+@dataclass(frozen=True)
+class Rotation:
+    """Rotation at a constant rate (rad/s) about ``centre``; in 2-D counter-clockwise in (x, z)."""
+
+    rate: float
+    centre: tuple[float, ...]
+    axis: tuple[float, float, float] = (0.0, 1.0, 0.0)  # 3-D only
+
+
+@dataclass(frozen=True)
+class TabulatedMotion:
+    """Displacement (and optionally a rotation angle about ``centre``) tabulated in time,
+    interpolated linearly and held at the end values outside the table."""
+
+    times: Sequence[float]
+    displacements: Sequence[Sequence[float]]
+    angles: Sequence[float] | None = None
+    centre: tuple[float, ...] | None = None
+    axis: tuple[float, float, float] = (0.0, 1.0, 0.0)
+
+
+Motion = ConstantVelocity | Oscillation | Rotation | TabulatedMotion
+
+# ---------------------------------------------------------------------------------------------
+# Particles
+
+
+@dataclass
+class Fluid:
+    """A block of fluid particles (positions from :mod:`sphlab.geometry`)."""
+
+    points: np.ndarray
+    velocity: tuple[float, ...] | np.ndarray | None = None  # uniform (Dim,) or per particle (N, Dim)
+    name: str = "fluid"
+
+
+@dataclass
+class Wall:
+    """Fixed dynamic boundary particles (Sec. 2.5.1) with no force output."""
+
+    points: np.ndarray
+    name: str = "wall"
+
+
+@dataclass
+class Body:
+    """Named boundary particles whose fluid force and moment are recorded every step.
+
+    ``motion`` None means fixed in place; otherwise the particles follow the prescribed motion.
+    ``reference_point`` is the rotation centre and moment reference (default: centroid).
+    """
+
+    name: str
+    points: np.ndarray
+    motion: Motion | None = None
+    reference_point: tuple[float, ...] | None = None
+
+
+# ---------------------------------------------------------------------------------------------
+# Physics options
+
+
+@dataclass(frozen=True)
+class ArtificialViscosity:
+    """Monaghan artificial viscosity, Eq. 2.36, with beta = 0."""
+
+    alpha: float = 0.01
+
+
+@dataclass(frozen=True)
+class LaminarViscosity:
+    """Laminar viscous stress, Eq. 2.46, with kinematic viscosity nu (m^2/s)."""
+
+    kinematic_viscosity: float
+
+
+@dataclass(frozen=True)
+class Shifting:
+    """Particle shifting dr = -A h |u| dt grad C; no shift at the free surface (div r below
+    ``surface_threshold``, default 1.5 in 2-D and 2.75 in 3-D)."""
+
+    coefficient: float = 2.0
+    surface_threshold: float | None = None
+
+
+@dataclass(frozen=True)
+class SoundSpeed:
+    """Numerical speed of sound c_s = coefficient x reference_velocity (Sec. 2.2.2)."""
+
+    reference_velocity: float
+    coefficient: float = 10.0
+
+    @property
+    def value(self) -> float:
+        return self.coefficient * self.reference_velocity
+
+
+@dataclass(frozen=True)
+class Physics:
+    """Equations and numerical options (defaults follow the thesis, Ch. 2)."""
+
+    sound_speed: SoundSpeed | float
+    gravity: tuple[float, ...] | None = None  # default: -9.81 m/s^2 along the vertical (last) axis
+    reference_density: float = 1000.0
+    gamma: float = 7.0
+    background_pressure: float = 0.0
+    viscosity: ArtificialViscosity | LaminarViscosity | None = ArtificialViscosity()
+    density_diffusion: float | None = 0.1  # delta of Eq. 2.37; None switches it off
+    shifting: Shifting | None = None
+    kernel: Literal["wendland", "cubic_spline"] = "wendland"
+    integrator: Literal["symplectic", "verlet"] = "symplectic"
+    verlet_correction_interval: int = 40
+    courant: float = 0.2
+    dt_min: float = 1e-8
+    max_density_deviation: float = 0.3
+    allow_high_mach: bool = False  # stress tests only: accept c_s < 10 U_ref
+
+    @property
+    def sound_speed_value(self) -> float:
+        return self.sound_speed.value if isinstance(self.sound_speed, SoundSpeed) else float(self.sound_speed)
+
+
+# ---------------------------------------------------------------------------------------------
+# Probes and output
+
+
+@dataclass
+class PointProbes:
+    """Shepard-interpolated pressure, density and velocity at points (N, Dim), moving at
+    ``velocity`` if given, sampled every ``interval`` seconds."""
+
+    name: str
+    points: np.ndarray
+    interval: float
+    velocity: tuple[float, ...] | None = None
+
+
+@dataclass
+class ElevationProbes:
+    """Free-surface elevation along vertical lines at horizontal positions ``positions``
+    (N, Dim-1), scanned from ``top`` down to ``bottom`` every ``step`` metres."""
+
+    name: str
+    positions: np.ndarray
+    bottom: float
+    top: float
+    interval: float
+    step: float | None = None  # default: particle_spacing / 4
+
+
+Probe = PointProbes | ElevationProbes
+
+
+@dataclass
+class Output:
+    """What a run records besides probes and body forces."""
+
+    diagnostics_interval: float | None = None  # default: end_time / 200
+    snapshot_times: Sequence[float] = ()
+
+
+@dataclass
+class Domain:
+    """Axis-aligned box particles must stay in; ``periodic`` per axis."""
+
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    periodic: tuple[bool, ...] | None = None
+
+    @property
+    def dimension(self) -> int:
+        return len(self.lower)
+
+
+@dataclass
+class Scene:
+    """Everything the engine needs for one run."""
+
+    name: str
+    particle_spacing: float  # dx (m)
+    domain: Domain
+    physics: Physics
+    end_time: float
+    fluids: list[Fluid] = field(default_factory=list)
+    walls: list[Wall] = field(default_factory=list)
+    bodies: list[Body] = field(default_factory=list)
+    probes: list[Probe] = field(default_factory=list)
+    output: Output = field(default_factory=Output)
+    smoothing_length_factor: float = 1.3  # h = factor * dx
+    hydrostatic_surface: float | None = None  # initialise density to rho g (surface - z) below it
+    parameters: dict = field(default_factory=dict)  # study parameters, stored as provenance
+
+    @property
+    def dimension(self) -> int:
+        return self.domain.dimension
+
+    @property
+    def smoothing_length(self) -> float:
+        return self.smoothing_length_factor * self.particle_spacing
+
+    def validate(self) -> None:
+        """Raise :class:`SceneError` for the first problem found."""
+        from sphlab._validation import validate_scene
+
+        validate_scene(self)
+
+
+def finite(value: float, name: str) -> float:
+    """Return ``value`` as float, or raise SceneError naming ``name`` if it is NaN/inf."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise SceneError(f"{name}: expected a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise SceneError(f"{name}: must be finite, got {value!r}")
+    return v
