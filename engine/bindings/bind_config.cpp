@@ -30,6 +30,8 @@ void bind_config_dim(py::module_& m, const std::string& suffix) {
         .def_readwrite("shifting", &C::shifting)
         .def_readwrite("shifting_coefficient", &C::shifting_coefficient)
         .def_readwrite("shifting_surface_threshold", &C::shifting_surface_threshold)
+        .def_readwrite("shifting_anticlump", &C::shifting_anticlump)
+        .def_readwrite("particle_spacing", &C::particle_spacing)
         .def_readwrite("integrator", &C::integrator)
         .def_readwrite("verlet_correction_interval", &C::verlet_correction_interval)
         .def_readwrite("courant", &C::courant)

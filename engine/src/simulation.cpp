@@ -89,6 +89,8 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
     params_.alpha = c.artificial_alpha;
     params_.nu = c.kinematic_viscosity;
     params_.delta = c.delta;
+    params_.shifting_anticlump = c.shifting_anticlump;
+    params_.particle_spacing = c.particle_spacing;
     params_.gravity = c.gravity;
     interaction_ = select_interaction<Dim>({c.kernel, c.viscosity, c.density_diffusion, c.shifting});
     cells_.configure(Grid<Dim>::make(c.domain_lower, c.domain_upper, c.periodic, 2.0 * c.smoothing_length));
@@ -171,6 +173,7 @@ void Simulation<Dim>::advance(Real t_end) {
 template <int Dim>
 void Simulation<Dim>::sort_particles() {
     const double t0 = omp_get_wtime();
+    wrap_periodic();
     cells_.sort(ps_.position, order_);
     ps_.permute(order_);
     timings.sort += omp_get_wtime() - t0;
@@ -187,12 +190,22 @@ template <int Dim>
 void Simulation<Dim>::finish_update(std::ptrdiff_t i) {
     if (!is_fluid(ps_.kind[i])) ps_.density[i] = std::max(ps_.density[i], config_.reference_density);  // no suction
     ps_.pressure[i] = eos_.pressure(ps_.density[i]);
+}
+
+// Periodic wrap-around happens only here, right before sorting: between sorts a particle that
+// crossed a periodic face stays in its old cell and is still found through the cell shift.
+template <int Dim>
+void Simulation<Dim>::wrap_periodic() {
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps_.size());
     for (int a = 0; a < Dim; ++a) {
         if (!config_.periodic[a]) continue;
-        const Real L = config_.domain_upper[a] - config_.domain_lower[a];
-        Real& x = ps_.position[i][a];
-        if (x < config_.domain_lower[a]) x += L;
-        else if (x >= config_.domain_upper[a]) x -= L;
+        const Real lo = config_.domain_lower[a], hi = config_.domain_upper[a], L = hi - lo;
+#pragma omp parallel for schedule(static)
+        for (std::ptrdiff_t i = 0; i < n; ++i) {
+            Real& x = ps_.position[i][a];
+            if (x < lo) x += L;
+            else if (x >= hi) x -= L;
+        }
     }
 }
 

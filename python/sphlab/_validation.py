@@ -144,6 +144,14 @@ def validate_scene(scene: Scene) -> None:
             v = np.asarray(f.velocity, dtype=float)
             if v.shape not in ((dim,), (len(pts), dim)) or not np.isfinite(v).all():
                 raise SceneError(f"fluids[{k}].velocity: expected ({dim},) or ({len(pts)}, {dim}) finite values")
+        if f.pressure is not None:
+            pr = np.asarray(f.pressure, dtype=float)
+            if pr.shape != (len(pts),) or not np.isfinite(pr).all():
+                raise SceneError(f"fluids[{k}].pressure: expected {len(pts)} finite values")
+            b = scene.physics.reference_density * scene.physics.sound_speed_value ** 2 / scene.physics.gamma
+            if np.any(pr - scene.physics.background_pressure <= -b):
+                raise SceneError(f"fluids[{k}].pressure: below -rho0 c^2/gamma, no density satisfies Eq. 2.28; "
+                                 "raise physics.background_pressure or the speed of sound")
     solid = []
     for k, w in enumerate(scene.walls):
         pts = _points(w.points, dim, f"walls[{k}].points")

@@ -79,6 +79,13 @@ def initial_density(scene: Scene, z: np.ndarray) -> np.ndarray:
     return p.reference_density * (1.0 + p.reference_density * g * depth / b) ** (1.0 / p.gamma)
 
 
+def density_from_pressure(scene: Scene, pressure: np.ndarray) -> np.ndarray:
+    """Inverse of Eq. 2.28 (including the background pressure)."""
+    p = scene.physics
+    b = p.reference_density * p.sound_speed_value ** 2 / p.gamma
+    return p.reference_density * ((pressure - p.background_pressure) / b + 1.0) ** (1.0 / p.gamma)
+
+
 def make_config(scene: Scene, threads: int):
     dim = scene.dimension
     p = scene.physics
@@ -88,6 +95,7 @@ def make_config(scene: Scene, threads: int):
     cfg.periodic = list(scene.domain.periodic or (False,) * dim)
     cfg.kernel = getattr(_engine.KernelType, p.kernel)
     cfg.smoothing_length = scene.smoothing_length
+    cfg.particle_spacing = scene.particle_spacing
     cfg.reference_density = p.reference_density
     cfg.gamma = p.gamma
     cfg.sound_speed = p.sound_speed_value
@@ -106,6 +114,7 @@ def make_config(scene: Scene, threads: int):
     cfg.shifting = p.shifting is not None
     if p.shifting is not None:
         cfg.shifting_coefficient = p.shifting.coefficient
+        cfg.shifting_anticlump = p.shifting.anticlump
         cfg.shifting_surface_threshold = (p.shifting.surface_threshold if p.shifting.surface_threshold is not None
                                           else (1.5 if dim == 2 else 2.75))
     cfg.integrator = getattr(_engine.IntegratorType, p.integrator)
@@ -149,6 +158,11 @@ def build_simulation(scene: Scene, threads: int | None = None) -> EngineHandle:
         body.append(np.full(len(pts), k, np.int32))
     position = np.ascontiguousarray(np.concatenate(pos))
     density = initial_density(scene, position[:, -1])
+    start = 0
+    for f in scene.fluids:
+        if f.pressure is not None:
+            density[start:start + len(f.points)] = density_from_pressure(scene, np.asarray(f.pressure, float))
+        start += len(f.points)
     sim_cls = _engine.Simulation2D if dim == 2 else _engine.Simulation3D
     sim = sim_cls(make_config(scene, threads), position, np.ascontiguousarray(np.concatenate(vel)), density,
                   np.full(len(position), mass), np.concatenate(kind), np.concatenate(body), bodies)

@@ -72,6 +72,7 @@ class Fluid:
 
     points: np.ndarray
     velocity: tuple[float, ...] | np.ndarray | None = None  # uniform (Dim,) or per particle (N, Dim)
+    pressure: np.ndarray | None = None  # initial pressure per particle (Pa), sets density by Eq. 2.28
     name: str = "fluid"
 
 
@@ -122,6 +123,7 @@ class Shifting:
 
     coefficient: float = 2.0
     surface_threshold: float | None = None
+    anticlump: float = 0.2  # R of Sun et al. (2017): penalises pairs closer than dx; 0 = plain grad C
 
 
 @dataclass(frozen=True)

@@ -39,6 +39,8 @@ struct SimConfig {
     bool shifting = false;             // Lind et al. (2012) / Skillen et al. (2013) particle shifting
     Real shifting_coefficient = 2.0;   // A in dr = -A h |u| dt grad C
     Real shifting_surface_threshold = 1.5;  // div r below this marks a free-surface particle (no shift)
+    Real shifting_anticlump = 0.2;     // R of the anti-clumping term in grad C (Sun et al. 2017)
+    Real particle_spacing = 0.0;       // dx, the reference distance of that term
 
     // Time integration (Eq. 2.32-2.40).
     IntegratorType integrator = IntegratorType::symplectic;

@@ -22,6 +22,8 @@ struct InteractionParams {
     Real alpha = 0.0;          // Eq. 2.36
     Real nu = 0.0;             // Eq. 2.46
     Real delta = 0.0;          // Eq. 2.37
+    Real shifting_anticlump = 0.0;   // R in grad C = sum (1 + R (W/W(dx))^4) V grad W (Sun et al. 2017)
+    Real particle_spacing = 1.0;
     Vec<Dim> gravity = Vec<Dim>::Zero();
 };
 
@@ -40,6 +42,7 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
     const Real two_delta_h_c = 2.0 * prm.delta * prm.h * prm.sound_speed;
     const Real alpha_c_h = prm.alpha * prm.sound_speed * prm.h;
     const Real four_nu = 4.0 * prm.nu;
+    const Real inv_w_dx = 1.0 / kernel.value(prm.particle_spacing);
 
     const auto& pos = ps.position;
     const auto& vel = ps.velocity;
@@ -91,7 +94,9 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
                 acc += laminar_viscosity_term(four_nu, m_j, rho_i, rho[j], dx.dot(grad_w), r2, eta2) * u_ij;
             if constexpr (F::shifting) {
                 const Real v_j = m_j / rho[j];
-                grad_c += v_j * grad_w;
+                const Real w_ratio = kernel.value(std::sqrt(r2)) * inv_w_dx;
+                const Real w2 = w_ratio * w_ratio;
+                grad_c += (v_j * (1.0 + prm.shifting_anticlump * w2 * w2)) * grad_w;
                 divergence -= v_j * dx.dot(grad_w);
             }
         });

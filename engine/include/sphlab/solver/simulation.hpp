@@ -92,6 +92,7 @@ private:
     void verlet_step(Real dt);
     void move_bodies(Real t);
     void finish_update(std::ptrdiff_t i);
+    void wrap_periodic();
     void record_body_forces(Real t);
     void sample(bool force);
     void restore_start_state();

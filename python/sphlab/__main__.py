@@ -1,0 +1,1 @@
+from sphlab.cli import main; import sys; sys.exit(main())

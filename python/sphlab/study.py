@@ -1,0 +1,113 @@
+"""The study protocol and the one driver that runs any study.
+
+A study is a module in ``sphlab.studies`` (source: ``studies/<name>.py``) with:
+
+- ``PRESETS``: ``{"smoke": {...}, "quick": {...}, "paper": {...}}`` parameter dicts; a preset
+  may carry ``"too_large_for_this_machine": "reason"``, and then runs only when forced;
+- ``REFERENCES``: reference dataset names in ``reference_data/<name>/``;
+- ``build(params) -> Scene``; ``analyse(raw) -> Dataset``; ``compare(derived, reference) ->
+  Dataset`` (see :func:`sphlab.compare.comparison_dataset`); ``figures(derived, comparison,
+  outdir) -> list[Path]``.
+
+Analysis never plots; figures never compute. The driver writes ``raw.nc``, ``derived.nc`` and
+``comparison.nc`` (atomically) and the figures into ``OUT/<name>/``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+from pathlib import Path
+from types import ModuleType
+from typing import Any, Protocol
+
+import xarray as xr
+
+from sphlab import io, reference
+from sphlab.run import run
+from sphlab.scene import Scene
+
+
+class Study(Protocol):
+    PRESETS: dict[str, dict[str, Any]]
+    REFERENCES: list[str]
+
+    def build(self, params: dict[str, Any]) -> Scene: ...
+    def analyse(self, raw: xr.Dataset) -> xr.Dataset: ...
+    def compare(self, derived: xr.Dataset, reference: dict[str, xr.Dataset]) -> xr.Dataset: ...
+    def figures(self, derived: xr.Dataset, comparison: xr.Dataset, outdir: Path) -> list[Path]: ...
+
+
+def available() -> dict[str, list[str]]:
+    """Study names and their presets."""
+    import sphlab.studies as pkg
+
+    out = {}
+    for info in pkgutil.iter_modules(pkg.__path__):
+        if not info.name.startswith("_"):
+            out[info.name] = list(load(info.name).PRESETS)
+    return out
+
+
+def load(name: str) -> ModuleType:
+    """Import the study module ``sphlab.studies.<name>``."""
+    try:
+        return importlib.import_module(f"sphlab.studies.{name}")
+    except ModuleNotFoundError as err:
+        if err.name == f"sphlab.studies.{name}":
+            raise KeyError(f"unknown study {name!r}; available: {sorted(available())}") from None
+        raise
+
+
+def parameters(study: ModuleType, preset: str, overrides: dict[str, Any] | None = None,
+               force: bool = False) -> dict[str, Any]:
+    """The preset's parameters with overrides; refuses presets too large for this machine."""
+    if preset not in study.PRESETS:
+        raise KeyError(f"unknown preset {preset!r}; choose one of {list(study.PRESETS)}")
+    params = dict(study.PRESETS[preset])
+    params.update(overrides or {})
+    params["preset"] = preset
+    reason = params.get("too_large_for_this_machine")
+    if reason and not force:
+        raise RuntimeError(f"preset {preset!r} is too large for this machine: {reason}. "
+                           "Run it on a bigger machine with force=True (CLI: --force).")
+    return params
+
+
+def load_references(study: ModuleType, name: str) -> dict[str, xr.Dataset]:
+    return {ref: reference.load(name, ref) for ref in study.REFERENCES}
+
+
+def run_study(name: str, preset: str = "quick", out: str | Path = "results", threads: int | None = None,
+              overrides: dict[str, Any] | None = None, progress: bool = True, force: bool = False,
+              make_figures: bool = True) -> dict[str, xr.Dataset]:
+    """build -> run -> analyse -> compare -> figures; returns raw, derived and comparison."""
+    study = load(name)
+    params = parameters(study, preset, overrides, force)
+    scene = study.build(params)
+    scene.parameters = {**params, **scene.parameters}
+    raw = run(scene, threads=threads, progress=progress)
+    outdir = Path(out) / name
+    io.write_dataset(raw, outdir / "raw.nc")
+    derived = study.analyse(raw)
+    derived.attrs.update({k: raw.attrs[k] for k in ("wall_time_s", "particle_count", "steps",
+                                                     "particle_steps_per_s", "threads", "git_commit")})
+    derived.attrs["preset"] = preset
+    io.write_dataset(derived, outdir / "derived.nc")
+    comparison = study.compare(derived, load_references(study, name))
+    comparison.attrs.update({k: raw.attrs[k] for k in ("wall_time_s", "particle_count", "steps",
+                                                        "particle_steps_per_s", "threads", "git_commit")})
+    comparison.attrs.update(study=name, preset=preset)
+    io.write_dataset(comparison, outdir / "comparison.nc")
+    if make_figures:
+        study.figures(derived, comparison, outdir)
+    return {"raw": raw, "derived": derived, "comparison": comparison}
+
+
+def redraw(name: str, source: str | Path) -> list[Path]:
+    """Redraw a study's figures from saved results, without rerunning."""
+    study = load(name)
+    outdir = Path(source) / name
+    derived = io.read_dataset(outdir / "derived.nc")
+    comparison = io.read_dataset(outdir / "comparison.nc")
+    return study.figures(derived, comparison, outdir)

@@ -1,0 +1,72 @@
+"""Figures of the dam-break study: front against the references, wall pressure, and particle
+snapshots coloured by velocity and by pressure (as thesis Figs. 5.3-5.18)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+
+MARKERS = {"koshizuka_oka_1996_experiment": ("o", "Koshizuka & Oka 1996, experiment"),
+           "koshizuka_oka_1996_mps": ("x", "Koshizuka & Oka 1996, MPS"),
+           "martin_moyce_1952_a2.25in": ("s", "Martin & Moyce 1952, a = 2.25 in"),
+           "martin_moyce_1952_a1.125in": ("^", "Martin & Moyce 1952, a = 1.125 in")}
+
+
+def _save(fig, outdir: Path, stem: str) -> list[Path]:
+    outdir.mkdir(parents=True, exist_ok=True)
+    paths = [outdir / f"{stem}.png", outdir / f"{stem}.pdf"]
+    for p in paths:
+        fig.savefig(p, dpi=150, bbox_inches="tight")
+    plt.close(fig)
+    return paths
+
+
+def draw(derived: xr.Dataset, comparison: xr.Dataset, outdir: Path, references: dict[str, xr.Dataset]) -> list[Path]:
+    paths = []
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(derived["T"], derived["front_position"], "-", color="k", label="sphlab")
+    for name, ref in references.items():
+        m, label = MARKERS.get(name, ("d", name))
+        ax.plot(ref["T"], ref["Z"], m, mfc="none", label=label)
+    ax.axhline(4.0, color="grey", lw=0.8, ls=":")
+    ax.set_xlabel(r"$T = t\sqrt{2g/a}$")
+    ax.set_ylabel(r"$Z = x_{front}/a$")
+    ax.set_ylim(0.9, 4.1)
+    ax.set_xlim(0, max(3.5, float(np.nanmax(derived["T"]))) if derived.sizes["T"] else 3.5)
+    ax.legend(fontsize=8)
+    ax.set_title("Dam-break surge front")
+    paths += _save(fig, outdir, "front_position")
+
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.plot(derived["T_wall"], derived["wall_pressure"], "-k")
+    ax.set_xlabel(r"$T = t\sqrt{2g/a}$")
+    ax.set_ylabel(r"$P/(\rho g a)$")
+    ax.set_title("Pressure on the right wall near the floor")
+    paths += _save(fig, outdir, "wall_pressure")
+
+    if "snapshot_T" in derived.coords:
+        n = derived.sizes["snapshot_time"]
+        for field, label, cmap in (("velocity", "|u| (m/s)", "viridis"), ("pressure", "P (Pa)", "coolwarm")):
+            fig, axes = plt.subplots(int(np.ceil(n / 2)), 2, figsize=(9, 1.9 * np.ceil(n / 2)), squeeze=False)
+            for k in range(axes.size):
+                ax = axes.flat[k]
+                ax.set_axis_off()
+                if k >= n:
+                    continue
+                s = derived.isel(snapshot_time=k)
+                pos = s["position"].values
+                fluid = s["kind"].values == 0
+                value = np.linalg.norm(s["velocity"].values, axis=1) if field == "velocity" else s["pressure"].values
+                ax.scatter(pos[~fluid, 0], pos[~fluid, 1], s=0.3, c="0.6")
+                sc = ax.scatter(pos[fluid, 0], pos[fluid, 1], s=0.5, c=value[fluid], cmap=cmap)
+                ax.set_aspect("equal")
+                ax.set_title(f"T = {float(s['snapshot_T']):.2f}", fontsize=8)
+                fig.colorbar(sc, ax=ax, shrink=0.8, label=label)
+            paths += _save(fig, outdir, f"snapshots_{field}")
+    return paths
