@@ -32,7 +32,7 @@ PRESETS: dict[str, dict[str, Any]] = {
               "snapshots_T": [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0],
               "too_large_for_this_machine": "about 1.7 million particles and 3e5 steps, several days on 2 cores"},
 }
-DEFAULTS = {"alpha": 0.01, "delta": 0.1, "sound_speed_coefficient": 10.0, "smoothing_length_factor": 1.3,
+DEFAULTS = {"alpha": 0.01, "delta": 0.1, "sound_speed_coefficient": 10.0, "smoothing_length_factor": 1.5,
             "courant": 0.2, "integrator": "symplectic"}
 REFERENCES = ["koshizuka_oka_1996_experiment", "martin_moyce_1952_a2.25in", "martin_moyce_1952_a1.125in",
               "koshizuka_oka_1996_mps"]

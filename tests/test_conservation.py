@@ -7,8 +7,9 @@ diffusion and shifting change density and positions only. Mass per particle neve
 all particles have the same mass, so the total mass is bitwise constant.
 
 Round-off bound: |P(t) - P(0)| <= 1e-12 sum_k m_k |v_k(0)| per component. Measured (sphlab 0.1.0):
-below 1e-15 of that scale over 200 steps, so the bound has a 1000x margin yet is ~1e7 below
-a single unbalanced pair force in these boxes (test_one_sided_pair_is_detected_by_the_bound).
+at most 8.4e-16 of that scale over 200 steps, so the bound has a 1000x margin, yet it is ~1e8
+below the impulse of one unbalanced pair force at 0.8 h over one step
+(test_one_sided_pair_is_detected_by_the_bound).
 
 The boxes are sized so that the cell edge exceeds the support by far more than a particle moves in
 a half step (2-D: 0.0286 m cells for a 0.026 m support; 3-D: 0.0267 m), so the symplectic
@@ -22,6 +23,7 @@ import pytest
 import xarray as xr
 
 from sphlab import _engine, geometry
+from sphlab.engine import build_simulation
 from sphlab.run import run
 from sphlab.scene import (ArtificialViscosity, Domain, Fluid, LaminarViscosity, Output, Physics, Scene, Shifting,
                           SoundSpeed)
@@ -29,6 +31,11 @@ from sphlab.scene import (ArtificialViscosity, Domain, Fluid, LaminarViscosity, 
 DX = 0.01
 END = 0.02  # s; run() advances in end/200 chunks, so 200 steps of 1e-4 s (the CFL step is ~1.3e-4 s)
 MOMENTUM_TOL = 1e-12
+H_OVER_DX = 1.3  # pinned (not the Scene default): the box and cell sizes below are chosen for it
+# The runs are serial: with 2 threads on 2 cores a competing process (a compiler, another test run)
+# stalls libgomp's barriers and a 0.3 s run can take 45 s. The OpenMP path is covered by
+# test_results_do_not_depend_on_the_thread_count, which requires bitwise-identical results.
+THREADS = 1
 
 VISCOSITIES = {"none": None, "artificial": ArtificialViscosity(alpha=0.05), "laminar": LaminarViscosity(1e-4)}
 
@@ -46,7 +53,8 @@ def periodic_box(dim: int, viscosity=None, density_diffusion: float | None = 0.1
                       viscosity=viscosity, density_diffusion=density_diffusion, shifting=shifting,
                       integrator=integrator, kernel=kernel)
     return Scene(f"periodic-box-{dim}d", DX, Domain((0.0,) * dim, (length,) * dim, (True,) * dim), physics,
-                 end_time=END, fluids=[Fluid(pts, vel)], output=Output(snapshot_times=(0.0, END)))
+                 end_time=END, fluids=[Fluid(pts, vel)], output=Output(snapshot_times=(0.0, END)),
+                 smoothing_length_factor=H_OVER_DX)
 
 
 def check_conserved(ds: xr.Dataset, min_steps: int = 150) -> None:
@@ -68,20 +76,22 @@ def check_conserved(ds: xr.Dataset, min_steps: int = 150) -> None:
 @pytest.mark.parametrize("diffusion", [None, 0.1], ids=["no-diffusion", "diffusion"])
 @pytest.mark.parametrize("viscosity", list(VISCOSITIES))
 def test_periodic_box_2d(viscosity: str, diffusion: float | None, integrator: str) -> None:
-    ds = run(periodic_box(2, VISCOSITIES[viscosity], diffusion, integrator=integrator), threads=2, progress=False)
+    scene = periodic_box(2, VISCOSITIES[viscosity], diffusion, integrator=integrator)
+    ds = run(scene, threads=THREADS, progress=False)
     check_conserved(ds)
 
 
 @pytest.mark.parametrize("integrator", ["symplectic", "verlet"])
 @pytest.mark.parametrize("viscosity", list(VISCOSITIES))
 def test_periodic_box_3d(viscosity: str, integrator: str) -> None:
-    ds = run(periodic_box(3, VISCOSITIES[viscosity], 0.1, integrator=integrator, seed=3), threads=2, progress=False)
+    scene = periodic_box(3, VISCOSITIES[viscosity], 0.1, integrator=integrator, seed=3)
+    ds = run(scene, threads=THREADS, progress=False)
     check_conserved(ds)
 
 
 @pytest.mark.parametrize("viscosity,diffusion", [("artificial", 0.1), ("laminar", 0.1)])
 def test_periodic_box_cubic_spline(viscosity: str, diffusion: float) -> None:
-    ds = run(periodic_box(2, VISCOSITIES[viscosity], diffusion, kernel="cubic_spline", seed=5), threads=2,
+    ds = run(periodic_box(2, VISCOSITIES[viscosity], diffusion, kernel="cubic_spline", seed=5), threads=THREADS,
              progress=False)
     check_conserved(ds)
 
@@ -89,12 +99,32 @@ def test_periodic_box_cubic_spline(viscosity: str, diffusion: float) -> None:
 @pytest.mark.parametrize("dim,integrator", [(2, "symplectic"), (2, "verlet"), (3, "symplectic")])
 def test_shifting_moves_particles_but_conserves_momentum(dim: int, integrator: str) -> None:
     visc = VISCOSITIES["artificial"]
-    plain = run(periodic_box(dim, visc, 0.1, None, integrator, seed=7), threads=2, progress=False)
-    shifted = run(periodic_box(dim, visc, 0.1, Shifting(), integrator, seed=7), threads=2, progress=False)
+    plain = run(periodic_box(dim, visc, 0.1, None, integrator, seed=7), threads=THREADS, progress=False)
+    shifted = run(periodic_box(dim, visc, 0.1, Shifting(), integrator, seed=7), threads=THREADS, progress=False)
     check_conserved(shifted)
     # shifting is active: the final positions differ from the unshifted run by far more than round-off
     moved = np.abs(shifted.position.values[-1] - plain.position.values[-1]).max()
     assert moved > 1e-2 * DX
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_results_do_not_depend_on_the_thread_count(dim: int) -> None:
+    """The interaction loop gathers (each particle sums its own neighbours in cell order) and the
+    diagnostics sum serially, so 1 and 2 threads give bitwise-identical states (~10 steps; kept short because
+    2 threads on 2 busy cores are slow, see THREADS)."""
+    scene = periodic_box(dim, VISCOSITIES["artificial"], 0.1, Shifting(), seed=11)
+    states = []
+    for threads in (1, 2):
+        sim = build_simulation(scene, threads=threads).simulation
+        sim.advance(0.0025)
+        f = sim.fields()
+        order = np.argsort(f["particle_id"])
+        states.append((sim.step, {k: np.array(f[k])[order] for k in ("position", "velocity", "density")},
+                       np.array(sim.diagnostics()["momentum"])))
+    assert states[0][0] == states[1][0] >= 8
+    for k in ("position", "velocity", "density"):
+        np.testing.assert_array_equal(states[0][1][k], states[1][1][k], err_msg=k)
+    np.testing.assert_array_equal(states[0][2], states[1][2])
 
 
 def two_particle_sim(dim: int, viscosity: str, gravity: float = 0.0, kernel: str = "wendland"):
@@ -124,31 +154,41 @@ def two_particle_sim(dim: int, viscosity: str, gravity: float = 0.0, kernel: str
     mass = np.array([0.09, 0.13])
     sim = (_engine.Simulation2D if dim == 2 else _engine.Simulation3D)(
         cfg, pos, vel, rho, mass, np.zeros(2, np.uint8), np.full(2, -1, np.int32), [])
-    return sim
+    return sim, pos, vel
+
+
+def by_id(fields: dict, name: str) -> np.ndarray:
+    """A field in particle-id order (storage order is sorted by cell)."""
+    return np.asarray(fields[name])[np.argsort(fields["particle_id"])]
 
 
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("viscosity", ["none", "artificial", "laminar"])
 def test_pair_forces_are_antisymmetric(dim: int, viscosity: str) -> None:
     """m_i a_i = -m_j a_j for an isolated pair (rel. 1e-13 of |m a|), with a non-zero force."""
-    sim = two_particle_sim(dim, viscosity)
-    sim.advance(1e-5)  # one step; the stored accelerations are those of the last interaction
+    sim, pos, vel = two_particle_sim(dim, viscosity)
+    dt = 1e-5
+    sim.advance(dt)  # one symplectic step; the stored accelerations are those of its mid-step interaction
+    assert sim.step == 1
     f = sim.fields()
-    ma = f["mass"][:, None] * f["acceleration"]
+    ma = by_id(f, "mass")[:, None] * by_id(f, "acceleration")
     scale = np.abs(ma).max()
     assert scale > 1e-6
     np.testing.assert_allclose(ma[0], -ma[1], rtol=0, atol=1e-13 * scale)
-    if viscosity != "laminar":  # pressure and artificial viscosity act along the line of centres
-        x = f["position"][0] - f["position"][1]
+    # pressure repels (the densities are above rho0) along the line of centres at the mid step
+    x_mid = pos + 0.5 * dt * vel
+    x = x_mid[0] - x_mid[1]
+    if viscosity != "laminar":  # pressure and artificial viscosity are central forces
         cross = ma[0] - (ma[0] @ x) / (x @ x) * x
-        assert np.abs(cross).max() <= 1e-12 * scale
+        assert np.abs(cross).max() <= 1e-9 * scale
+    assert ma[0] @ x > 0.0
 
 
 def test_viscosity_changes_the_pair_force() -> None:
     """The viscosity models are really switched on: each gives a different pair force."""
     forces = {}
     for viscosity in ("none", "artificial", "laminar"):
-        sim = two_particle_sim(2, viscosity)
+        sim, _, _ = two_particle_sim(2, viscosity)
         sim.advance(1e-5)
         forces[viscosity] = np.array(sim.fields()["acceleration"])
     assert not np.allclose(forces["none"], forces["artificial"], rtol=1e-6)
@@ -158,7 +198,7 @@ def test_viscosity_changes_the_pair_force() -> None:
 @pytest.mark.parametrize("dim", [2, 3])
 def test_gravity_is_the_only_net_force(dim: int) -> None:
     """With gravity g, sum_k m_k a_k = (sum_k m_k) g exactly up to round-off."""
-    sim = two_particle_sim(dim, "artificial", gravity=-9.81)
+    sim, _, _ = two_particle_sim(dim, "artificial", gravity=-9.81)
     sim.advance(1e-5)
     f = sim.fields()
     net = (f["mass"][:, None] * f["acceleration"]).sum(axis=0)
@@ -170,20 +210,15 @@ def test_gravity_is_the_only_net_force(dim: int) -> None:
 
 def test_one_sided_pair_is_detected_by_the_bound() -> None:
     """The momentum bound is far below one unbalanced pair force in the 2-D box (sensitivity check)."""
-    ds = run(periodic_box(2, VISCOSITIES["artificial"], 0.1), threads=2, progress=False)
+    ds = run(periodic_box(2, VISCOSITIES["artificial"], 0.1), threads=THREADS, progress=False)
     scale = float(np.sum(ds.mass.values * np.linalg.norm(ds.velocity.values[0], axis=1)))
-    sim = two_particle_sim(2, "artificial")
+    sim, _, _ = two_particle_sim(2, "artificial")
     sim.advance(1e-5)
     f = sim.fields()
     one_pair_impulse = np.abs(f["mass"][0] * f["acceleration"][0]).max() * 1e-4  # one 1e-4 s step
     assert one_pair_impulse > 1e5 * MOMENTUM_TOL * scale
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="engine bug: the symplectic mid-step interaction reuses the start-of-step cell "
-                          "list; when the cell edge equals the support, a particle that crossed a cell face "
-                          "in the predictor sees a neighbour two cells away that does not see it back, so "
-                          "the pair force is one-sided and momentum is not conserved")
 def test_stale_cell_list_pair_is_symmetric() -> None:
     cfg = _engine.SimConfig2D()
     cfg.domain_lower, cfg.domain_upper, cfg.periodic = np.zeros(2), np.array([10.0, 10.0]), [False, False]

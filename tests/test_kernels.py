@@ -85,7 +85,7 @@ def probe_points(dim: int) -> list[np.ndarray]:
 # tight bound is asserted where it holds, at h/dx = 3, and h/dx = 1.3 gets 1.5e-2. A wrong
 # normalisation constant (e.g. the 3-D sigma in 2-D, or a 15/7 pi instead of 10/7 pi) is off by
 # 20 % or more and fails both.
-LATTICE_TOLERANCE = {1.3: 1.5e-2, 3.0: 1e-3}
+LATTICE_TOLERANCE = {1.3: 1.5e-2, 1.5: 7.5e-3, 3.0: 1e-3}  # measured at 1.5: 5.1e-3 (wendland 2-D) at most
 
 
 @pytest.mark.parametrize("h_over_dx", sorted(LATTICE_TOLERANCE))
@@ -170,9 +170,6 @@ def test_bad_smoothing_length_raises(name: str, bad_h: float) -> None:
         _engine.kernel_derivative(KERNELS[name], 3, r, bad_h)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="engine bug: kernel_value accepts h = inf (checks only h > 0, not isfinite) and "
-                          "returns W = 0 everywhere; Simulation already rejects a non-finite smoothing_length")
 def test_infinite_smoothing_length_raises() -> None:
     r = np.linspace(0.0, 1.0, 5)
     try:

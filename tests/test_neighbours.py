@@ -111,7 +111,8 @@ def clustered_points(rng: np.random.Generator, lower, upper, periodic, support: 
     """Dense Gaussian clusters (some straddling the domain faces) plus exact duplicates."""
     lo, up = np.asarray(lower, float), np.asarray(upper, float)
     dim = lo.size
-    centres = np.concatenate([uniform_points(rng, 5, lo, up), lo[None, :] + 0.05 * support, up[None, :] - 0.05 * support])
+    centres = np.concatenate([uniform_points(rng, 5, lo, up), lo[None, :] + 0.05 * support,
+                              up[None, :] - 0.05 * support])
     pts = np.concatenate([c + rng.normal(0.0, 0.4 * support, (60, dim)) for c in centres])
     for a in range(dim):
         if periodic[a]:
@@ -236,15 +237,15 @@ def test_bad_arguments_raise(bad: str) -> None:
             _engine.neighbour_pairs_2d(np.full((3, 3), 0.5), lo, up, [False, False], support)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="engine bug: with the cell edge equal to the support (integer extent/support), "
-                          "Grid::coordinate's rounding can put a point on face k into cell k-1 and a point "
-                          "1 ulp below face k+2 into cell k+1, so a pair (support - 1 ulp) apart is missed")
 def test_pair_one_ulp_inside_support_across_two_faces() -> None:
     support, cells, lower = 0.5178889191838757, 15, -4.784525053826433
     upper = 2.9838087339317028  # extent / support == 15.0, so the cell edge is the support
     xi = lower + 13 * (upper - lower) / cells  # on face 13; computed coordinate 12.999999999999998
     xj = np.nextafter(lower + 15 * (upper - lower) / cells, -np.inf)  # coordinate rounds to 14.0
-    assert xj - xi < support and (xj - xi) ** 2 < support**2  # the engine's own test: r^2 < support^2
-    pts = np.array([[xi, 0.5], [xj, 0.5]])
-    assert engine_pairs(pts, (lower, 0.0), (upper, 1.0), (False, False), support) == {(0, 1)}
+    # This configuration once lost a pair when the cell edge equalled the support; the grid now
+    # keeps the edge a relative 1e-9 above it. Probe the faces around it both ways.
+    for shift in (0.0, -1e-12, 1e-12):
+        a, b = xi + shift, xj + shift
+        pts = np.array([[a, 0.5], [b, 0.5]])
+        expected = {(0, 1)} if (b - a) ** 2 < support**2 else set()
+        assert engine_pairs(pts, (lower, 0.0), (upper, 1.0), (False, False), support) == expected

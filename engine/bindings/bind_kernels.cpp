@@ -1,4 +1,6 @@
 // Kernel evaluation for tests and analysis.
+#include <cmath>
+
 #include "common.hpp"
 #include "sphlab/core/config.hpp"
 #include "sphlab/kernels/cubic_spline.hpp"
@@ -22,7 +24,7 @@ py::array_t<Real> evaluate(const Kernel& k, const py::array_t<Real, py::array::f
 
 py::array_t<Real> kernel_eval(KernelType type, int dim, const py::array_t<Real, py::array::forcecast>& r, Real h,
                               bool gradient) {
-    if (!(h > 0.0)) throw std::invalid_argument("smoothing_length must be positive");
+    if (!(h > 0.0) || !std::isfinite(h)) throw std::invalid_argument("smoothing_length must be positive and finite");
     if (dim != 2 && dim != 3) throw std::invalid_argument("dim must be 2 or 3");
     if (type == KernelType::wendland)
         return dim == 2 ? evaluate(WendlandC2<2>(h), r, gradient) : evaluate(WendlandC2<3>(h), r, gradient);

@@ -89,6 +89,8 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
     params_.alpha = c.artificial_alpha;
     params_.nu = c.kinematic_viscosity;
     params_.delta = c.delta;
+    if (c.diffusion_hydrostatic_correction)
+        params_.hydrostatic_density_gradient = c.reference_density * c.gravity / (c.sound_speed * c.sound_speed);
     params_.shifting_anticlump = c.shifting_anticlump;
     params_.particle_spacing = c.particle_spacing;
     params_.gravity = c.gravity;
@@ -141,7 +143,7 @@ void Simulation<Dim>::advance(Real t_end) {
         Real dt = std::min(limit_.dt, config_.dt_max);
         if (!std::isfinite(dt)) {
             const auto k = largest_acceleration(ps_);
-            throw BlowUp(time_, step_, k >= 0 ? ps_.id[k] : -1,
+            throw BlowUp(time_, step_ + 1, k >= 0 ? ps_.id[k] : -1,
                          "non-finite acceleration: the scheme became unstable; reduce the Courant number");
         }
         if (dt < config_.dt_min) {
@@ -150,7 +152,7 @@ void Simulation<Dim>::advance(Real t_end) {
             why << "time step " << dt << " s fell below dt_min = " << config_.dt_min
                 << " s (force limit " << limit_.dt_force << " s, acoustic limit " << limit_.dt_acoustic
                 << " s): particles are colliding or accelerating without bound";
-            throw BlowUp(time_, step_, k >= 0 ? ps_.id[k] : -1, why.str());
+            throw BlowUp(time_, step_ + 1, k >= 0 ? ps_.id[k] : -1, why.str());
         }
         dt = std::min(dt, t_end - time_);
         const double t0 = omp_get_wtime();
@@ -168,6 +170,7 @@ void Simulation<Dim>::advance(Real t_end) {
         ++step_;
         sample(false);
     }
+    wrap_periodic();  // callers see positions inside the periodic box
 }
 
 template <int Dim>
@@ -288,6 +291,10 @@ void Simulation<Dim>::restore_start_state() {
     ps_.position = ps_.position_start;
     ps_.velocity = ps_.velocity_start;
     ps_.density = ps_.density_start;
+    // Verlet's v^(n-1) is gone: restart its leapfrog with an Euler step from the restored state.
+    ps_.velocity_previous = ps_.velocity;
+    ps_.density_previous = ps_.density;
+    verlet_counter_ = 0;
     refresh_pressure();
 }
 

@@ -73,6 +73,9 @@ def validate_physics(scene: Scene) -> None:
         raise SceneError(f"physics.viscosity: unknown model {v!r}; use ArtificialViscosity, LaminarViscosity or None")
     if p.density_diffusion is not None and finite(p.density_diffusion, "physics.density_diffusion") < 0.0:
         raise SceneError("physics.density_diffusion: delta must be non-negative (0.1 is usual) or None")
+    if p.density_diffusion_model not in ("fourtakas", "molteni"):
+        raise SceneError(f"physics.density_diffusion_model: unknown {p.density_diffusion_model!r}; "
+                         "choose 'fourtakas' or 'molteni'")
     if p.shifting is not None and not isinstance(p.shifting, Shifting):
         raise SceneError("physics.shifting: use Shifting(...) or None")
     if isinstance(p.shifting, Shifting) and finite(p.shifting.coefficient, "physics.shifting.coefficient") <= 0:

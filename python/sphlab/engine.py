@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sphlab.errors import SceneError
 from sphlab.scene import (ArtificialViscosity, ConstantVelocity, ElevationProbes, LaminarViscosity, Oscillation,
                           PointProbes, Rotation, Scene, TabulatedMotion)
 
@@ -111,6 +112,7 @@ def make_config(scene: Scene, threads: int):
         cfg.viscosity = _engine.ViscosityType.none
     cfg.density_diffusion = p.density_diffusion is not None and p.density_diffusion > 0
     cfg.delta = p.density_diffusion or 0.0
+    cfg.diffusion_hydrostatic_correction = p.density_diffusion_model == "fourtakas"
     cfg.shifting = p.shifting is not None
     if p.shifting is not None:
         cfg.shifting_coefficient = p.shifting.coefficient
@@ -164,8 +166,11 @@ def build_simulation(scene: Scene, threads: int | None = None) -> EngineHandle:
             density[start:start + len(f.points)] = density_from_pressure(scene, np.asarray(f.pressure, float))
         start += len(f.points)
     sim_cls = _engine.Simulation2D if dim == 2 else _engine.Simulation3D
-    sim = sim_cls(make_config(scene, threads), position, np.ascontiguousarray(np.concatenate(vel)), density,
-                  np.full(len(position), mass), np.concatenate(kind), np.concatenate(body), bodies)
+    try:
+        sim = sim_cls(make_config(scene, threads), position, np.ascontiguousarray(np.concatenate(vel)), density,
+                      np.full(len(position), mass), np.concatenate(kind), np.concatenate(body), bodies)
+    except ValueError as err:  # e.g. a physics combination outside the dispatch table
+        raise SceneError(f"physics: {err}") from err
 
     probe_points: dict[str, np.ndarray] = {}
     for pr in scene.probes:

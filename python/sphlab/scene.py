@@ -149,6 +149,9 @@ class Physics:
     background_pressure: float = 0.0
     viscosity: ArtificialViscosity | LaminarViscosity | None = ArtificialViscosity()
     density_diffusion: float | None = 0.1  # delta of Eq. 2.37; None switches it off
+    # "fourtakas" (default, as DualSPHysics since v5) subtracts the hydrostatic density difference
+    # so a still column is not diffused; "molteni" is Eq. 2.37 exactly (drifts in still water).
+    density_diffusion_model: Literal["fourtakas", "molteni"] = "fourtakas"
     shifting: Shifting | None = None
     kernel: Literal["wendland", "cubic_spline"] = "wendland"
     integrator: Literal["symplectic", "verlet"] = "symplectic"
@@ -229,7 +232,7 @@ class Scene:
     bodies: list[Body] = field(default_factory=list)
     probes: list[Probe] = field(default_factory=list)
     output: Output = field(default_factory=Output)
-    smoothing_length_factor: float = 1.3  # h = factor * dx
+    smoothing_length_factor: float = 1.5  # h = factor * dx; 1.5 keeps the lattice gradient moment within 0.3 % of 1
     hydrostatic_surface: float | None = None  # initialise density to rho g (surface - z) below it
     parameters: dict = field(default_factory=dict)  # study parameters, stored as provenance
 

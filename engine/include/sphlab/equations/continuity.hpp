@@ -11,11 +11,13 @@ inline Real continuity_rate(Real m_l, const Vec<Dim>& u_kl, const Vec<Dim>& grad
     return m_l * u_kl.dot(grad_w);
 }
 
-// 2 delta h c_s m_l (rho_k/rho_l - 1) x_kl . grad_k W_kl / (|x_kl|^2 + eta^2)  (Eq. 2.37, Molteni and
-// Colagrossi 2009). two_delta_h_c = 2 delta h c_s. Diffuses density between fluid particles only.
-inline Real density_diffusion_rate(Real two_delta_h_c, Real m_l, Real rho_k, Real rho_l, Real x_dot_grad_w,
-                                   Real r2, Real eta2) {
-    return two_delta_h_c * m_l * (rho_k / rho_l - 1.0) * x_dot_grad_w / (r2 + eta2);
+// 2 delta h c_s m_l ((rho_k - rho_l) - drho_hyd) / rho_l x_kl . grad_k W_kl / (|x_kl|^2 + eta^2).
+// With drho_hyd = 0 this is Eq. 2.37 (Molteni and Colagrossi 2009); with the hydrostatic density
+// difference drho_hyd = rho0 g . x_kl / c_s^2 it is Fourtakas et al. (2019), which does not
+// diffuse the hydrostatic stratification. two_delta_h_c = 2 delta h c_s. Fluid pairs only.
+inline Real density_diffusion_rate(Real two_delta_h_c, Real m_l, Real rho_k, Real rho_l, Real drho_hyd,
+                                   Real x_dot_grad_w, Real r2, Real eta2) {
+    return two_delta_h_c * m_l * ((rho_k - rho_l) - drho_hyd) / rho_l * x_dot_grad_w / (r2 + eta2);
 }
 
 }  // namespace sphlab

@@ -40,9 +40,12 @@ struct Grid {
         for (int a = 0; a < Dim; ++a) {
             if (!(g.extent[a] > 0.0))
                 throw std::invalid_argument("domain upper bound must exceed lower bound on axis " + std::to_string(a));
-            const double n = std::floor(g.extent[a] / support);
+            // The cell edge exceeds the support by a relative 1e-9 so that rounding in the cell
+            // index can never put two points closer than the support two cells apart.
+            const double n = std::floor(g.extent[a] / (support * (1.0 + 1e-9)));
             if (n > 1e7) throw std::invalid_argument("domain too large for the kernel support (over 1e7 cells per axis)");
             g.cells[a] = std::max(1, static_cast<int>(n));
+            if (periodic[a] && g.cells[a] < 3 && g.extent[a] >= 3.0 * support * (1.0 - 1e-12)) g.cells[a] = 3;
             if (periodic[a] && g.cells[a] < 3)
                 throw std::invalid_argument("periodic axis " + std::to_string(a) +
                                             " must be at least 3 kernel supports long");
@@ -98,6 +101,25 @@ public:
         cursor_.assign(cell_start_.begin(), cell_start_.end() - 1);
         order.resize(points.size());
         for (std::ptrdiff_t i = 0; i < n; ++i) order[cursor_[keys_[i]]++] = static_cast<std::uint32_t>(i);
+        sorted_cell_.resize(points.size());
+        for (std::size_t c = 0; c + 1 < cell_start_.size(); ++c)
+            for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) sorted_cell_[k] = static_cast<std::uint32_t>(c);
+    }
+
+    // As above, for the stored point k, searching around the cell it was sorted into (not the
+    // cell of its current position): the search stays symmetric between two sorts, so every
+    // pair interacts both ways and pairwise forces conserve momentum exactly.
+    template <class F>
+    void for_each_neighbour_of(std::uint32_t k, const std::vector<Vec<Dim>>& points, F&& f) const {
+        std::array<int, Dim> c;
+        std::size_t lin = sorted_cell_[k];
+        for (int a = 0; a < Dim; ++a) {
+            c[a] = static_cast<int>(lin % static_cast<std::size_t>(grid_.cells[a]));
+            lin /= static_cast<std::size_t>(grid_.cells[a]);
+        }
+        std::array<int, Dim> cursor = c;
+        Vec<Dim> shift = Vec<Dim>::Zero();
+        visit_axis<Dim - 1>(points[k], points, c, cursor, shift, f);
     }
 
     // Calls f(j, dx, r2) for every stored point j with |x - x_j|^2 < support^2, where dx is the
@@ -173,7 +195,7 @@ private:
 
     Grid<Dim> grid_;
     Real support2_ = 1.0;
-    std::vector<std::uint32_t> cell_start_, cursor_, keys_;
+    std::vector<std::uint32_t> cell_start_, cursor_, keys_, sorted_cell_;
 };
 
 }  // namespace sphlab

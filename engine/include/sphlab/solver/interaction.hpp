@@ -22,6 +22,7 @@ struct InteractionParams {
     Real alpha = 0.0;          // Eq. 2.36
     Real nu = 0.0;             // Eq. 2.46
     Real delta = 0.0;          // Eq. 2.37
+    Vec<Dim> hydrostatic_density_gradient = Vec<Dim>::Zero();  // rho0 g / c^2 (Fourtakas), or zero (Eq. 2.37)
     Real shifting_anticlump = 0.0;   // R in grad C = sum (1 + R (W/W(dx))^4) V grad W (Sun et al. 2017)
     Real particle_spacing = 1.0;
     Vec<Dim> gravity = Vec<Dim>::Zero();
@@ -72,7 +73,7 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
         Vec<Dim> grad_c = Vec<Dim>::Zero();
         Real drho = 0.0, visc_rate = 0.0, divergence = 0.0;
 
-        cells.for_each_neighbour(x_i, pos, [&](std::uint32_t j, const Vec<Dim>& dx, Real r2) {
+        cells.for_each_neighbour_of(static_cast<std::uint32_t>(i), pos, [&](std::uint32_t j, const Vec<Dim>& dx, Real r2) {
             const bool fluid_j = is_fluid(kind[j]);
             if (!fluid_i && !fluid_j) return;  // boundaries see only fluid
             const Vec<Dim> grad_w = dx * kernel.gradient_factor(std::sqrt(r2));
@@ -83,7 +84,8 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
             visc_rate = std::max(visc_rate, u_dot_x / (r2 + eta2));
             if constexpr (F::density_diffusion) {
                 if (fluid_i && fluid_j)
-                    drho += density_diffusion_rate(two_delta_h_c, m_j, rho_i, rho[j], dx.dot(grad_w), r2, eta2);
+                    drho += density_diffusion_rate(two_delta_h_c, m_j, rho_i, rho[j],
+                                                   prm.hydrostatic_density_gradient.dot(dx), dx.dot(grad_w), r2, eta2);
             }
             if (!force_i) return;
             Real s = pressure_term(m_j, pr2_i, pr2[j]);

@@ -43,8 +43,9 @@ struct DiagnosticSeries {
     std::vector<Real> momentum;  // [sample][Dim]
 };
 
-// Raised (as sphlab.BlowUpError in Python) when the state becomes unphysical. The simulation
-// is left at the last good state.
+// Raised (as sphlab.errors.BlowUpError in Python) when the state becomes unphysical: `time` is
+// when it was detected, `step` the index of the failing step. The simulation is left at the
+// last good state (the start of the failing step).
 struct BlowUp : std::runtime_error {
     Real time;
     std::int64_t step;

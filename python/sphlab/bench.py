@@ -1,0 +1,329 @@
+"""Engine throughput benchmark: ``python -m sphlab.bench --out DIR [--quick] [--sizes 1e4,1e5,1e6]``.
+
+Times a fixed number of steps (after a short warm-up) of the 2-D dam break at several sizes and
+of a 3-D tank of still water, each with 1 and 2 threads, plus the dam break with full physics
+(artificial viscosity + density diffusion) against its inviscid, diffusion-free specialisation.
+The throughput cases use the Verlet integrator (one interaction pass per step, as DualSPHysics'
+reference numbers). Writes ``DIR/bench_engine.nc`` and ``DIR/bench_engine.png`` and prints a
+Markdown table. A benchmark, not a test: the numbers depend on the machine and on its load.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import gc
+import math
+import os
+import resource
+import time
+import warnings
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+import xarray as xr
+
+from sphlab import geometry
+from sphlab.engine import build_simulation  # sets GOMP_SPINCOUNT before the engine loads
+from sphlab import _engine
+from sphlab.io import write_dataset
+from sphlab.provenance import provenance_attrs
+from sphlab.scene import Domain, Fluid, Physics, Scene, SoundSpeed, Wall
+from sphlab.studies import dambreak
+
+PHASES = ("sort", "interaction", "integration", "probes")
+H_FACTOR = 1.3
+LAYERS = geometry.wall_layers(1.0, H_FACTOR)  # boundary layers at h/dx = 1.3
+G = 9.81
+
+
+def dambreak_count(r: int) -> int:
+    """Total particles of the dam break at resolution r = a/dx: column r x 2r, closed 4r x 3r tank."""
+    return 2 * r * r + (4 * r + 2 * LAYERS) * (3 * r + 2 * LAYERS) - 12 * r * r
+
+
+def still_water_count(n: int) -> int:
+    """Total particles of the 3-D still-water tank: fluid n x n x n/2 inside open-top walls."""
+    return (n + 2 * LAYERS) ** 2 * (max(2, n // 2) + LAYERS)
+
+
+def nearest(count: Callable[[int], int], target: float) -> int:
+    """The integer resolution whose particle count is closest to ``target``."""
+    n = 2
+    while count(n + 1) <= target:
+        n += 1
+    return n if target - count(n) <= count(n + 1) - target else n + 1
+
+
+def dambreak_scene(resolution: int, integrator: str, inviscid: bool = False) -> Scene:
+    """The dam-break study scene (probes included); ``inviscid`` drops viscosity and diffusion."""
+    scene = dambreak.build({"column_width": 0.146, "resolution": resolution, "end_T": 8.0, "snapshots_T": [],
+                            "integrator": integrator})
+    if inviscid:
+        scene.physics = dataclasses.replace(scene.physics, viscosity=None, density_diffusion=None)
+    return scene
+
+
+def still_water_scene(n: int, integrator: str) -> Scene:
+    """Still water of depth n/2 dx in an open 3-D tank of n x n dx, initialised hydrostatically."""
+    dx, nz = 0.01, max(2, n // 2)
+    side, depth = n * dx, nz * dx
+    pad = (LAYERS + 1) * dx
+    return Scene(name="still_water_3d", particle_spacing=dx, smoothing_length_factor=H_FACTOR,
+                 domain=Domain((-pad,) * 3, (side + pad, side + pad, 1.25 * depth + pad)),
+                 physics=Physics(sound_speed=SoundSpeed(math.sqrt(G * depth), 10.0), integrator=integrator),
+                 end_time=1.0, fluids=[Fluid(geometry.box((0, 0, 0), (side, side, depth), dx))],
+                 walls=[Wall(geometry.tank_walls((0, 0, 0), (side, side, depth), dx, LAYERS))],
+                 hydrostatic_surface=depth, parameters={"side_particles": n, "depth_particles": nz})
+
+
+def default_steps(n: int, quick: bool) -> int:
+    """Timed steps: ~200 at 1e4 particles, ~50 at 1e5, ~13 at 1e6 (10 in quick mode)."""
+    return 10 if quick else max(10, round(200 * (1e4 / n) ** 0.6))
+
+
+def mean_neighbours(scene: Scene) -> tuple[float, float]:
+    """Mean neighbours (self included) within 2h of the initial positions: over fluid, over all."""
+    pts = np.concatenate([f.points for f in scene.fluids] + [w.points for w in scene.walls]
+                         + [b.points for b in scene.bodies])
+    nf = sum(len(f.points) for f in scene.fluids)
+    fn = _engine.neighbour_pairs_2d if scene.dimension == 2 else _engine.neighbour_pairs_3d
+    i, j = fn(np.ascontiguousarray(pts, float), np.asarray(scene.domain.lower, float),
+              np.asarray(scene.domain.upper, float), list(scene.domain.periodic or (False,) * scene.dimension),
+              2.0 * scene.smoothing_length)
+    fluid = (np.count_nonzero(i < nf) + np.count_nonzero(j < nf)) / nf + 1.0
+    return float(fluid), float(2.0 * len(i) / len(pts) + 1.0)
+
+
+def _rss_bytes() -> int:
+    """Current resident set size of this process."""
+    with open("/proc/self/statm") as fh:
+        return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def time_case(scene: Scene, threads: int, steps: int, warmup: int) -> dict[str, Any]:
+    """Build a fresh simulation, take ``warmup`` steps, then time at least ``steps`` steps."""
+    gc.collect()
+    rss0 = _rss_bytes()
+    sim = build_simulation(scene, threads).simulation
+
+    def run_steps(k: int) -> None:
+        target = sim.step + k
+        while sim.step < target:  # a step is cut short only at t_end: aim half a step early
+            sim.advance(sim.time + (target - sim.step - 0.5) * sim.time_step_limit()["dt"])
+
+    run_steps(warmup)
+    rss = _rss_bytes() - rss0
+    before, s0 = sim.timings(), sim.step
+    start = time.perf_counter()
+    run_steps(steps)
+    wall = time.perf_counter() - start
+    after = sim.timings()
+    n = len(sim.fields()["position"])
+    done = sim.step - s0
+    del sim
+    gc.collect()
+    return {"particles": n, "fluid_particles": sum(len(f.points) for f in scene.fluids), "threads": threads,
+            "steps": done, "wall_time": wall, "phase_time": [after[p] - before[p] for p in PHASES],
+            "particle_steps_per_s": n * done / wall, "cost_ns": 1e9 * wall / (n * done),
+            "peak_rss_per_particle": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0 / n,
+            "rss_increase_per_particle": rss / n, "integrator": scene.physics.integrator}
+
+
+def physics_cases(resolution: int, threads: int, quick: bool, repeats: int) -> list[dict[str, Any]]:
+    """Full physics against the inviscid, diffusion-free dam break: alternating runs, best of each."""
+    scenes = {"full": dambreak_scene(resolution, "verlet"), "inviscid": dambreak_scene(resolution, "verlet", True)}
+    steps = default_steps(dambreak_count(resolution), quick)
+    best: dict[str, dict[str, Any]] = {}
+    for _ in range(repeats):
+        for label, sc in scenes.items():
+            rec = time_case(sc, threads, steps, max(2, steps // 10))
+            if label not in best or rec["wall_time"] < best[label]["wall_time"]:
+                best[label] = {**rec, "scene": "dambreak_2d", "group": "physics", "physics": label}
+    nb = mean_neighbours(scenes["full"])
+    print(f"  physics: full {best['full']['wall_time']:.3f} s, inviscid {best['inviscid']['wall_time']:.3f} s",
+          flush=True)
+    return [{**rec, "mean_neighbours": nb[0], "mean_neighbours_all": nb[1]} for rec in best.values()]
+
+
+def throughput_cases(name: str, scene: Scene, threads: Sequence[int], quick: bool) -> list[dict[str, Any]]:
+    """One scene timed at every thread count."""
+    steps = default_steps(sum(len(p.points) for p in [*scene.fluids, *scene.walls, *scene.bodies]), quick)
+    rows = []
+    for t in threads:
+        rows.append({**time_case(scene, t, steps, max(2, steps // 10)), "scene": name, "group": "throughput",
+                     "physics": "full"})
+        print(f"  {name} N={rows[-1]['particles']} threads={t}: {rows[-1]['wall_time']:.3f} s", flush=True)
+    nb = mean_neighbours(scene)  # after the timing, so its pair arrays do not raise the peak RSS
+    return [{**row, "mean_neighbours": nb[0], "mean_neighbours_all": nb[1]} for row in rows]
+
+
+def run_cases(sizes: Sequence[float], size_3d: float, physics_size: float, threads: Sequence[int],
+              quick: bool, repeats: int) -> list[dict[str, Any]]:
+    """Run every case, smallest first (so the process peak RSS tracks the current size)."""
+    plan: list[tuple[int, Callable[[], list[dict[str, Any]]]]] = []
+    for r in sorted({nearest(dambreak_count, s) for s in sizes}):
+        plan.append((dambreak_count(r), lambda r=r: throughput_cases("dambreak_2d", dambreak_scene(r, "verlet"),
+                                                                     threads, quick)))
+    n3 = nearest(still_water_count, size_3d)
+    plan.append((still_water_count(n3), lambda: throughput_cases("still_water_3d", still_water_scene(n3, "verlet"),
+                                                                 threads, quick)))
+    rp = nearest(dambreak_count, physics_size)
+    plan.append((dambreak_count(rp), lambda: physics_cases(rp, threads[0], quick, repeats)))
+    records: list[dict[str, Any]] = []
+    for _, run in sorted(plan, key=lambda c: c[0]):
+        records += run()
+    for rec in records:
+        rec["interactions_per_s"] = rec["particles"] * rec["mean_neighbours_all"] * rec["steps"] / rec["wall_time"]
+        base = [b for b in records if (b["scene"], b["particles"], b["physics"], b["group"], b["threads"])
+                == (rec["scene"], rec["particles"], rec["physics"], rec["group"], 1)]
+        rec["speedup"] = base[0]["wall_time"] / rec["wall_time"] if base else math.nan
+    return records
+
+
+def machine_info() -> dict[str, Any]:
+    """CPU model, core counts and the engine's compiler flags."""
+    model = "unknown"
+    try:
+        with open("/proc/cpuinfo") as fh:
+            model = next((ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")), model)
+    except OSError:
+        pass
+    return {"cpu_model": model, "cpu_count": os.cpu_count() or 0, "cpu_affinity": len(os.sched_getaffinity(0)),
+            "compiler_flags": str(_engine.compiler_flags),
+            "gomp_spincount": os.environ.get("GOMP_SPINCOUNT", "unset")}
+
+
+VARIABLES: dict[str, tuple[str, str]] = {
+    "particles": ("1", "total particles (fluid + boundary)"),
+    "fluid_particles": ("1", "fluid particles"),
+    "threads": ("1", "OpenMP threads"),
+    "steps": ("1", "timed steps (after the warm-up)"),
+    "wall_time": ("s", "wall time of the timed steps"),
+    "particle_steps_per_s": ("s-1", "particles x steps / wall time"),
+    "interactions_per_s": ("s-1", "neighbour interactions per second: N x mean_neighbours_all x steps / wall"),
+    "mean_neighbours": ("1", "mean neighbours within 2h of a fluid particle at t = 0, self included"),
+    "mean_neighbours_all": ("1", "mean neighbours within 2h over all particles at t = 0, self included"),
+    "cost_ns": ("ns", "wall time per particle-step"),
+    "peak_rss_per_particle": ("B", "process peak RSS (ru_maxrss, whole run so far) / particles"),
+    "rss_increase_per_particle": ("B", "RSS growth from building the simulation and warming up / particles"),
+    "speedup": ("1", "wall time with 1 thread / wall time with this many threads"),
+}
+
+
+def to_dataset(records: list[dict[str, Any]], attrs: dict[str, Any]) -> xr.Dataset:
+    """One row per case; derived ratios as scalars."""
+    labels = [f"{r['group']}:{r['scene']}:{r['physics']}:N{r['particles']}:t{r['threads']}" for r in records]
+    ds = xr.Dataset(coords={"case": labels, "phase": list(PHASES)})
+    for key, (units, long_name) in VARIABLES.items():
+        ds[key] = ("case", np.array([r[key] for r in records]), {"units": units, "long_name": long_name})
+    ds["phase_time"] = (("case", "phase"), np.array([r["phase_time"] for r in records]),
+                        {"units": "s", "long_name": "engine wall time per phase during the timed steps"})
+    for key, text in (("scene", "benchmark scene"), ("group", "throughput or physics comparison"),
+                      ("physics", "full: artificial viscosity + density diffusion; inviscid: neither"),
+                      ("integrator", "time integrator (verlet: one interaction pass per step)")):
+        ds[key] = ("case", np.array([r[key] for r in records], dtype=object), {"long_name": text})
+    one = [r for r in records if r["group"] == "throughput" and r["scene"] == "dambreak_2d" and r["threads"] == 1]
+    small, large = min(one, key=lambda r: r["particles"]), max(one, key=lambda r: r["particles"])
+    ds["cost_ratio_largest_vs_smallest"] = ((), large["cost_ns"] / small["cost_ns"], {
+        "units": "1", "long_name": f"2-D cost per particle-step, 1 thread, N={large['particles']} / "
+                                   f"N={small['particles']}"})
+    phys = {r["physics"]: r for r in records if r["group"] == "physics"}
+    ds["physics_time_ratio"] = ((), phys["full"]["wall_time"] / phys["inviscid"]["wall_time"], {
+        "units": "1", "long_name": f"wall time full physics / inviscid no diffusion, 2-D, "
+                                   f"N={phys['full']['particles']}, {phys['full']['threads']} thread(s)"})
+    ds.attrs.update(attrs)
+    return ds
+
+
+def markdown_table(records: list[dict[str, Any]]) -> str:
+    """The per-case results as a Markdown table."""
+    head = ("| case | physics | N | threads | steps | wall (s) | Mpart-steps/s | Minteract/s | neighbours "
+            "fluid/all | sort/inter/integ/probes % | ns/part-step | speed-up | peak RSS/N (B) | RSS growth/N (B) |")
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in records:
+        split = "/".join(f"{100 * t / r['wall_time']:.0f}" for t in r["phase_time"])
+        lines.append(f"| {r['scene']} | {r['physics']} | {r['particles']} | {r['threads']} | {r['steps']} | "
+                     f"{r['wall_time']:.3f} | {r['particle_steps_per_s'] / 1e6:.2f} | "
+                     f"{r['interactions_per_s'] / 1e6:.1f} | {r['mean_neighbours']:.1f}/{r['mean_neighbours_all']:.1f}"
+                     f" | {split} | {r['cost_ns']:.0f} | {r['speedup']:.2f} | {r['peak_rss_per_particle']:.0f} | "
+                     f"{r['rss_increase_per_particle']:.0f} |")
+    return "\n".join(lines)
+
+
+def plot(records: list[dict[str, Any]], path: Path) -> None:
+    """Cost per particle-step against N, and the phase split of every case."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.5))
+    thr = [r for r in records if r["group"] == "throughput"]
+    for scene, marker in (("dambreak_2d", "o-"), ("still_water_3d", "s")):
+        for t in sorted({r["threads"] for r in thr}):
+            rs = sorted((r for r in thr if r["scene"] == scene and r["threads"] == t), key=lambda r: r["particles"])
+            if rs:
+                ax.loglog([r["particles"] for r in rs], [r["cost_ns"] for r in rs], marker, label=f"{scene}, {t} thr")
+    ax.set(xlabel="particles N", ylabel="ns per particle-step", title="Engine cost (Verlet)")
+    ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
+    names = [f"{r['scene'][:8]} {r['physics'][:4]} N={r['particles']:.0e} t{r['threads']}" for r in records]
+    left = np.zeros(len(records))
+    for k, phase in enumerate(PHASES + ("other",)):
+        vals = np.array([(r["wall_time"] - sum(r["phase_time"])) if phase == "other" else r["phase_time"][k]
+                         for r in records]) / np.array([r["wall_time"] for r in records])
+        bx.barh(names, vals, left=left, label=phase)
+        left += vals
+    bx.set(xlabel="fraction of wall time", title="Phase split")
+    bx.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry point; returns the exit status."""
+    ap = argparse.ArgumentParser(prog="python -m sphlab.bench", description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="results", type=Path)
+    ap.add_argument("--quick", action="store_true", help="tiny sizes (~2e3 and ~1e4 particles), few steps")
+    ap.add_argument("--sizes", default=None, help="2-D dam-break sizes, e.g. 1e4,1e5,1e6")
+    ap.add_argument("--size-3d", type=float, default=None, help="3-D still-water size (default 1e5)")
+    ap.add_argument("--physics-size", type=float, default=None, help="full-vs-inviscid size (default 1e5)")
+    ap.add_argument("--threads", default="1,2", help="thread counts, 1 first")
+    ap.add_argument("--repeats", type=int, default=2, help="alternating repeats of the physics comparison")
+    args = ap.parse_args(argv)
+    sizes = [float(s) for s in (args.sizes or ("2e3,1e4" if args.quick else "1e4,1e5,1e6")).split(",")]
+    size_3d = args.size_3d or (2e3 if args.quick else 1e5)
+    physics_size = args.physics_size or (2e3 if args.quick else 1e5)
+    threads = [int(t) for t in args.threads.split(",")]
+    load = os.getloadavg()
+    print(f"load average at start: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+    if load[0] > 0.5:
+        warnings.warn(f"1-minute load {load[0]:.2f} > 0.5: the machine is busy, timings will be pessimistic "
+                      "and thread speed-ups understated", stacklevel=1)
+    start = time.perf_counter()
+    records = run_cases(sizes, size_3d, physics_size, threads, args.quick, max(1, args.repeats))
+    wall = time.perf_counter() - start
+    end_load = os.getloadavg()
+    options = {"sizes": sizes, "size_3d": size_3d, "physics_size": physics_size, "threads": threads,
+               "quick": args.quick, "repeats": args.repeats, "smoothing_length_factor": H_FACTOR}
+    attrs = provenance_attrs(options, max(threads), wall, extra={
+        **machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
+        "integrator": "verlet", "benchmark": "sphlab engine throughput",
+        "note": "timings exclude scene building and the warm-up steps; peak RSS is the process peak so far"})
+    ds = to_dataset(records, attrs)
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_dataset(ds, args.out / "bench_engine.nc")
+    plot(records, args.out / "bench_engine.png")
+    print(markdown_table(records))
+    print(f"\n2-D cost ratio (1 thread): {float(ds['cost_ratio_largest_vs_smallest']):.2f} "
+          f"({ds['cost_ratio_largest_vs_smallest'].attrs['long_name']})")
+    print(f"full / inviscid time ratio: {float(ds['physics_time_ratio']):.3f}")
+    print(f"load average at end: {end_load[0]:.2f}; wrote {args.out / 'bench_engine.nc'} and .png")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
