@@ -30,7 +30,9 @@ def _save(fig, outdir: Path, stem: str) -> list[Path]:
 def draw(derived: xr.Dataset, comparison: xr.Dataset, outdir: Path, references: dict[str, xr.Dataset]) -> list[Path]:
     paths = []
     fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(derived["T"], derived["front_position"], "-", color="k", label="sphlab")
+    impact = float(derived["impact_time"])
+    before = derived["T"] <= (impact if np.isfinite(impact) else np.inf)  # no front after the impact
+    ax.plot(derived["T"][before], derived["front_position"][before], "-", color="k", label="sphlab")
     for name, ref in references.items():
         m, label = MARKERS.get(name, ("d", name))
         ax.plot(ref["T"], ref["Z"], m, mfc="none", label=label)
@@ -38,7 +40,7 @@ def draw(derived: xr.Dataset, comparison: xr.Dataset, outdir: Path, references: 
     ax.set_xlabel(r"$T = t\sqrt{2g/a}$")
     ax.set_ylabel(r"$Z = x_{front}/a$")
     ax.set_ylim(0.9, 4.1)
-    ax.set_xlim(0, max(3.5, float(np.nanmax(derived["T"]))) if derived.sizes["T"] else 3.5)
+    ax.set_xlim(0, 3.5)
     ax.legend(fontsize=8)
     ax.set_title("Dam-break surge front")
     paths += _save(fig, outdir, "front_position")

@@ -7,19 +7,22 @@ import numpy as np
 
 def wet_front(x: np.ndarray, fraction: np.ndarray, threshold: float = 0.5) -> np.ndarray:
     """Front position along a probe line: the largest x, interpolated linearly, where the fluid
-    fraction (kernel sum) still reaches ``threshold`` in the wet region connected to x[0].
+    fraction (kernel sum) still reaches ``threshold`` in the first wet stretch of the line (the
+    one that starts nearest x[0]; spray ahead of it is ignored).
 
     ``fraction`` has shape (time, point) with points ordered by increasing ``x``; returns one
-    position per time (NaN when x[0] itself is dry).
+    position per time (NaN when the line is dry).
     """
     x = np.asarray(x, float)
     f = np.nan_to_num(np.asarray(fraction, float), nan=0.0)
     out = np.full(f.shape[0], np.nan)
     for k, row in enumerate(f):
         wet = row >= threshold
-        if not wet[0]:
+        if not wet.any():
             continue
-        last = len(row) - 1 if wet.all() else int(np.argmin(wet)) - 1  # last wet point before first dry one
+        first = int(np.argmax(wet))
+        dry_after = np.flatnonzero(~wet[first:])
+        last = len(row) - 1 if dry_after.size == 0 else first + int(dry_after[0]) - 1
         if last == len(row) - 1:
             out[k] = x[-1]
             continue

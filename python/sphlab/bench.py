@@ -57,9 +57,9 @@ def nearest(count: Callable[[int], int], target: float) -> int:
 
 
 def dambreak_scene(resolution: int, integrator: str, inviscid: bool = False) -> Scene:
-    """The dam-break study scene (probes included); ``inviscid`` drops viscosity and diffusion."""
+    """The dam-break study scene (probes included) at h/dx = 1.3; ``inviscid`` drops viscosity and diffusion."""
     scene = dambreak.build({"column_width": 0.146, "resolution": resolution, "end_T": 8.0, "snapshots_T": [],
-                            "integrator": integrator})
+                            "integrator": integrator, "smoothing_length_factor": H_FACTOR})
     if inviscid:
         scene.physics = dataclasses.replace(scene.physics, viscosity=None, density_diffusion=None)
     return scene
@@ -107,11 +107,12 @@ def time_case(scene: Scene, threads: int, steps: int, warmup: int) -> dict[str, 
     gc.collect()
     rss0 = _rss_bytes()
     sim = build_simulation(scene, threads).simulation
+    guess = scene.physics.courant * scene.smoothing_length / scene.physics.sound_speed_value  # before step 1
 
     def run_steps(k: int) -> None:
         target = sim.step + k
         while sim.step < target:  # a step is cut short only at t_end: aim half a step early
-            sim.advance(sim.time + (target - sim.step - 0.5) * sim.time_step_limit()["dt"])
+            sim.advance(sim.time + (target - sim.step - 0.5) * (sim.time_step_limit()["dt"] or guess))
 
     run_steps(warmup)
     rss = _rss_bytes() - rss0
@@ -277,7 +278,7 @@ def plot(records: list[dict[str, Any]], path: Path) -> None:
         bx.barh(names, vals, left=left, label=phase)
         left += vals
     bx.set(xlabel="fraction of wall time", title="Phase split")
-    bx.legend(fontsize=8)
+    bx.legend(fontsize=8, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.12))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -312,6 +313,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     attrs = provenance_attrs(options, max(threads), wall, extra={
         **machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
         "integrator": "verlet", "benchmark": "sphlab engine throughput",
+        "physics_2d": repr(dambreak_scene(4, "verlet").physics),
+        "physics_3d": repr(still_water_scene(4, "verlet").physics),
         "note": "timings exclude scene building and the warm-up steps; peak RSS is the process peak so far"})
     ds = to_dataset(records, attrs)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -90,3 +90,17 @@ def remove_inside_circle(points: np.ndarray, centre: Sequence[float], radius: fl
     c = np.asarray(centre, float)
     xz = points[:, [0, -1]]
     return points[np.linalg.norm(xz - c, axis=1) >= radius]
+
+
+def line(start: Sequence[float], end: Sequence[float], count: int) -> np.ndarray:
+    """``count`` evenly spaced probe points from ``start`` to ``end`` (inclusive)."""
+    a, b = np.asarray(start, float), np.asarray(end, float)
+    return a + np.linspace(0.0, 1.0, count)[:, None] * (b - a)
+
+
+def plane(origin: Sequence[float], u: Sequence[float], v: Sequence[float], counts: tuple[int, int]) -> np.ndarray:
+    """A grid of probe points origin + i/(nu-1) u + j/(nv-1) v, with i fastest (counts = (nu, nv))."""
+    o, du, dv = (np.asarray(x, float) for x in (origin, u, v))
+    s = np.linspace(0.0, 1.0, counts[0])
+    t = np.linspace(0.0, 1.0, counts[1])
+    return (o + s[None, :, None] * du + t[:, None, None] * dv).reshape(-1, o.size)

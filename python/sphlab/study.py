@@ -89,6 +89,8 @@ def run_study(name: str, preset: str = "quick", out: str | Path = "results", thr
     raw = run(scene, threads=threads, progress=progress)
     outdir = Path(out) / name
     io.write_dataset(raw, outdir / "raw.nc")
+    if "snapshot_time" in raw.coords:
+        io.export_snapshots_vtk(raw, outdir / "vtk")  # open vtk/particles.vtk.series in ParaView
     derived = study.analyse(raw)
     derived.attrs.update({k: raw.attrs[k] for k in ("wall_time_s", "particle_count", "steps",
                                                      "particle_steps_per_s", "threads", "git_commit")})

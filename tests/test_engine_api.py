@@ -1,0 +1,62 @@
+"""The Python boundary: zero-copy views tied to their owner, coarse advance() without the GIL,
+bitwise reproducibility for a fixed thread count, and clear errors."""
+
+import threading
+import time
+
+import numpy as np
+import pytest
+from conftest import hydrostatic_tank
+
+from sphlab.engine import build_simulation
+from sphlab.errors import SceneError
+
+
+def test_views_alias_engine_memory():
+    sim = build_simulation(hydrostatic_tank(end_time=0.01), threads=1).simulation
+    f = sim.fields()
+    assert not f["density"].flags["OWNDATA"]
+    f["density"][:] = 1010.0          # write through numpy ...
+    sim.refresh_pressure()            # ... the engine sees it
+    g = sim.fields()
+    assert np.shares_memory(f["density"], g["density"])
+    expected = 1000.0 * (9.81 * 0.5) * 100 / 7 * (1.01**7 - 1)  # B ((rho/rho0)^7 - 1), c = 10 sqrt(gH)
+    np.testing.assert_allclose(g["pressure"], expected, rtol=1e-12)
+
+
+def test_views_keep_the_simulation_alive():
+    f = build_simulation(hydrostatic_tank(end_time=0.01), threads=1).simulation.fields()
+    # The simulation object has no other reference now; the views must still be valid memory.
+    assert np.isfinite(f["position"]).all() and f["position"].shape[1] == 2
+
+
+def test_advance_releases_the_gil():
+    sim = build_simulation(hydrostatic_tank(end_time=1.0), threads=1).simulation
+    worker = threading.Thread(target=sim.advance, args=(0.3,))
+    count = 0
+    worker.start()
+    start = time.perf_counter()
+    while worker.is_alive() and time.perf_counter() - start < 5:
+        count += 1
+    worker.join()
+    assert sim.time == pytest.approx(0.3)
+    assert count > 10_000  # the main thread kept running Python meanwhile
+
+
+def test_same_threads_bitwise_identical():
+    a = build_simulation(hydrostatic_tank(end_time=0.05), threads=2).simulation
+    b = build_simulation(hydrostatic_tank(end_time=0.05), threads=2).simulation
+    a.advance(0.05)
+    b.advance(0.05)
+    fa, fb = a.fields(), b.fields()
+    assert np.array_equal(fa["particle_id"], fb["particle_id"])
+    assert np.array_equal(fa["position"], fb["position"]) and np.array_equal(fa["density"], fb["density"])
+
+
+def test_unsupported_physics_combination_is_a_scene_error():
+    from dataclasses import replace
+
+    scene = hydrostatic_tank(end_time=0.01)
+    scene.physics = replace(scene.physics, kernel="cubic_spline", viscosity=None)
+    with pytest.raises(SceneError, match="unsupported physics combination"):
+        build_simulation(scene)
