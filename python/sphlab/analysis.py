@@ -68,3 +68,40 @@ def subwindow_spread(values: np.ndarray, parts: int = 4) -> float:
         return float("nan")
     means = [c.mean() for c in np.array_split(v, parts)]
     return 0.5 * float(max(means) - min(means))
+
+
+def richardson(values: np.ndarray, spacings: np.ndarray, safety_factor: float = 1.25) -> dict[str, float]:
+    """Observed order of convergence, Richardson-extrapolated value and grid-convergence index
+    from three resolutions (Roache 1994; Celik et al. 2008, J. Fluids Eng. 130, 078001).
+
+    ``spacings`` are the particle spacings (any order); ``values`` the matching results. Returns
+    ``order`` p, ``extrapolated`` f_0, ``gci_fine`` (relative, of the finest value) and
+    ``convergence`` ("monotonic", "oscillatory" or "divergent"). Non-uniform refinement ratios
+    are handled with Celik's fixed-point iteration for p.
+    """
+    h = np.asarray(spacings, float)
+    f = np.asarray(values, float)
+    if h.size != 3 or f.size != 3:
+        raise ValueError("richardson: needs exactly three resolutions")
+    order = np.argsort(h)
+    h1, h2, h3 = h[order]
+    f1, f2, f3 = f[order]
+    r21, r32 = h2 / h1, h3 / h2
+    e21, e32 = f2 - f1, f3 - f2
+    if e21 == 0 or e32 == 0:
+        return {"order": float("nan"), "extrapolated": float(f1), "gci_fine": 0.0, "convergence": "exact"}
+    ratio = e32 / e21
+    kind = "monotonic" if ratio > 0 else "oscillatory"
+    s = np.sign(ratio)
+    p = abs(np.log(abs(ratio))) / np.log(r21)
+    for _ in range(100):  # Celik et al. (2008), Eq. 3-4
+        q = np.log((r21**p - s) / (r32**p - s))
+        p_new = abs(np.log(abs(ratio)) + q) / np.log(r21)
+        if abs(p_new - p) < 1e-12:
+            break
+        p = p_new
+    if abs(ratio) < 1:  # differences grow with refinement
+        kind = "divergent"
+    extrapolated = (r21**p * f1 - f2) / (r21**p - 1)
+    gci = safety_factor * abs(e21 / f1) / (r21**p - 1) if f1 != 0 else float("nan")
+    return {"order": float(p), "extrapolated": float(extrapolated), "gci_fine": float(gci), "convergence": kind}

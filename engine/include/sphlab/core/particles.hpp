@@ -35,37 +35,55 @@ struct ParticleSet {
     std::vector<Vec<Dim>> position_start, velocity_start, velocity_previous;
     std::vector<Real> density_start, density_previous;
 
+
     std::size_t size() const { return position.size(); }
 
-    // Applies fn to every per-particle array, so resizing and reordering cannot forget one.
+    // Applies fn to every per-particle array, so resizing cannot forget one.
     template <class Fn>
     void for_each_array(Fn&& fn) {
-        fn(position); fn(velocity); fn(density); fn(pressure); fn(mass); fn(smoothing_length);
-        fn(kind); fn(body_id); fn(id); fn(reference_position);
+        for_each_persistent_array(fn);
         fn(acceleration); fn(density_rate); fn(max_viscous_rate);
         fn(concentration_gradient); fn(position_divergence);
-        fn(position_start); fn(velocity_start); fn(velocity_previous);
-        fn(density_start); fn(density_previous);
+        fn(position_start); fn(velocity_start); fn(density_start);
+    }
+
+    // The arrays that carry state from one step to the next; the others are rewritten by the
+    // interaction pass or at the start of each step, so reordering them would be wasted work.
+    template <class Fn>
+    void for_each_persistent_array(Fn&& fn) {
+        fn(position); fn(velocity); fn(density); fn(pressure); fn(mass); fn(smoothing_length);
+        fn(kind); fn(body_id); fn(id); fn(reference_position);
+        fn(velocity_previous); fn(density_previous);
     }
 
     void resize(std::size_t n) {
         for_each_array([n](auto& a) { a.resize(n); });
     }
 
-    // Reorders every array so that new index k holds old particle order[k].
-    void permute(const std::vector<std::uint32_t>& order);
-};
-
-template <int Dim>
-void ParticleSet<Dim>::permute(const std::vector<std::uint32_t>& order) {
-    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(order.size());
-    for_each_array([&](auto& a) {
-        using T = typename std::decay_t<decltype(a)>::value_type;
-        std::vector<T> tmp(a.size());
+    // Reorders the persistent arrays so that new index k holds old particle order[k]. Scratch
+    // buffers are kept between calls, so a step allocates nothing.
+    void permute(const std::vector<std::uint32_t>& order) {
+        const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(order.size());
+        for_each_persistent_array([&](auto& a) {
+            auto& tmp = scratch(a);
+            tmp.resize(a.size());
 #pragma omp parallel for schedule(static)
-        for (std::ptrdiff_t k = 0; k < n; ++k) tmp[k] = a[order[k]];
-        a.swap(tmp);
-    });
-}
+            for (std::ptrdiff_t k = 0; k < n; ++k) tmp[k] = a[order[k]];
+            a.swap(tmp);
+        });
+    }
+
+private:
+    std::vector<Vec<Dim>> scratch_vec_;
+    std::vector<Real> scratch_real_;
+    std::vector<std::uint8_t> scratch_u8_;
+    std::vector<std::int32_t> scratch_i32_;
+    std::vector<std::int64_t> scratch_i64_;
+    std::vector<Vec<Dim>>& scratch(std::vector<Vec<Dim>>&) { return scratch_vec_; }
+    std::vector<Real>& scratch(std::vector<Real>&) { return scratch_real_; }
+    std::vector<std::uint8_t>& scratch(std::vector<std::uint8_t>&) { return scratch_u8_; }
+    std::vector<std::int32_t>& scratch(std::vector<std::int32_t>&) { return scratch_i32_; }
+    std::vector<std::int64_t>& scratch(std::vector<std::int64_t>&) { return scratch_i64_; }
+};
 
 }  // namespace sphlab
