@@ -8,7 +8,7 @@ SOURCES := $(shell find engine python studies reference_data -type f -not -name 
 PRESET ?= quick
 OUT ?= results
 
-.PHONY: install test study-% bench-engine clean
+.PHONY: install test study-% bench-engine figures report clean
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -30,6 +30,16 @@ study-%: $(STAMP)
 
 bench-engine: $(STAMP)
 	$(PY) -m sphlab.bench --out $(OUT)
+
+# Redraw every study's figures from the results saved in $(OUT) (studies not run yet are skipped).
+figures: $(STAMP)
+	@for s in $$($(VENV)/bin/sphlab list | cut -d: -f1); do \
+	  if [ -f $(OUT)/$$s/derived.nc ]; then $(VENV)/bin/sphlab figures $$s --from $(OUT) || exit 1; \
+	  else echo "figures: no saved results for $$s in $(OUT)/ (run: make study-$$s)"; fi; done
+
+# $(OUT)/report.md and $(OUT)/report.html: comparison tables, run facts and figures of every saved study.
+report: $(STAMP)
+	$(VENV)/bin/sphlab report --from $(OUT) --out $(OUT)
 
 clean:
 	rm -rf build $(VENV) results

@@ -60,3 +60,16 @@ def hydrostatic_result():
     scene.probes = [PointProbes("column", np.array([[0.25, z] for z in (0.05, 0.1, 0.2, 0.3, 0.4)]), interval=0.01),
                     ElevationProbes("surface", np.array([[0.1], [0.25], [0.4]]), bottom=0.0, top=0.7, interval=0.05)]
     return run(scene, progress=False)
+
+
+@pytest.fixture(scope="session")
+def dambreak_smoke(tmp_path_factory):
+    """One dam-break smoke run with figures, shared across modules: ``(out_dir, results)``.
+
+    ``out_dir / "dambreak"`` holds raw.nc, derived.nc, comparison.nc and the figures. Tests must
+    not modify what it holds (copy it first).
+    """
+    from sphlab import study
+
+    out = tmp_path_factory.mktemp("dambreak_smoke")
+    return out, study.run_study("dambreak", "smoke", out, progress=False)

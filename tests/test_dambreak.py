@@ -13,11 +13,9 @@ from sphlab import io, study
 from sphlab.cli import main
 
 
-@pytest.fixture(scope="module")
-def smoke(tmp_path_factory):
-    out = tmp_path_factory.mktemp("results")
-    results = study.run_study("dambreak", "smoke", out, progress=False)
-    return out, results
+@pytest.fixture
+def smoke(dambreak_smoke):
+    return dambreak_smoke  # one shared smoke run (conftest); the redraw test restores what it deletes
 
 
 def test_outputs_are_written(smoke):

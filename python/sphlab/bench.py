@@ -105,7 +105,7 @@ def _rss_bytes() -> int:
 def time_case(scene: Scene, threads: int, steps: int, warmup: int) -> dict[str, Any]:
     """Build a fresh simulation, take ``warmup`` steps, then time at least ``steps`` steps."""
     gc.collect()
-    rss0 = _rss_bytes()
+    load, rss0 = os.getloadavg()[0], _rss_bytes()
     sim = build_simulation(scene, threads).simulation
     guess = scene.physics.courant * scene.smoothing_length / scene.physics.sound_speed_value  # before step 1
 
@@ -129,35 +129,38 @@ def time_case(scene: Scene, threads: int, steps: int, warmup: int) -> dict[str, 
             "steps": done, "wall_time": wall, "phase_time": [after[p] - before[p] for p in PHASES],
             "particle_steps_per_s": n * done / wall, "cost_ns": 1e9 * wall / (n * done),
             "peak_rss_per_particle": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0 / n,
-            "rss_increase_per_particle": rss / n, "integrator": scene.physics.integrator}
+            "rss_increase_per_particle": rss / n, "integrator": scene.physics.integrator, "load_1min": load}
 
 
-def physics_cases(resolution: int, threads: int, quick: bool, repeats: int) -> list[dict[str, Any]]:
-    """Full physics against the inviscid, diffusion-free dam break: alternating runs, best of each."""
-    scenes = {"full": dambreak_scene(resolution, "verlet"), "inviscid": dambreak_scene(resolution, "verlet", True)}
-    steps = default_steps(dambreak_count(resolution), quick)
+def best_of(variants: dict[str, tuple[Scene, int]], steps: int, repeats: int, extra: dict[str, dict[str, Any]],
+            neighbours_of: Scene) -> list[dict[str, Any]]:
+    """Time each variant (scene, threads) ``repeats`` times, interleaved so a load spike on the
+    shared machine hits them alike, and keep each variant's fastest run."""
     best: dict[str, dict[str, Any]] = {}
     for _ in range(repeats):
-        for label, sc in scenes.items():
-            rec = time_case(sc, threads, steps, max(2, steps // 10))
-            if label not in best or rec["wall_time"] < best[label]["wall_time"]:
-                best[label] = {**rec, "scene": "dambreak_2d", "group": "physics", "physics": label}
-    nb = mean_neighbours(scenes["full"])
-    print(f"  physics: full {best['full']['wall_time']:.3f} s, inviscid {best['inviscid']['wall_time']:.3f} s",
-          flush=True)
+        for key, (scene, threads) in variants.items():
+            rec = time_case(scene, threads, steps, max(2, steps // 10))
+            print(f"  {key}: N={rec['particles']} threads={threads} {rec['wall_time']:.3f} s", flush=True)
+            if key not in best or rec["wall_time"] < best[key]["wall_time"]:
+                best[key] = {**rec, **extra[key]}
+    nb = mean_neighbours(neighbours_of)  # after the timing, so its pair arrays do not raise the peak RSS
     return [{**rec, "mean_neighbours": nb[0], "mean_neighbours_all": nb[1]} for rec in best.values()]
 
 
-def throughput_cases(name: str, scene: Scene, threads: Sequence[int], quick: bool) -> list[dict[str, Any]]:
+def physics_cases(resolution: int, threads: int, quick: bool, repeats: int) -> list[dict[str, Any]]:
+    """Full physics against the inviscid, diffusion-free dam break at one thread count."""
+    full, inviscid = dambreak_scene(resolution, "verlet"), dambreak_scene(resolution, "verlet", True)
+    extra = {k: {"scene": "dambreak_2d", "group": "physics", "physics": k} for k in ("full", "inviscid")}
+    return best_of({"full": (full, threads), "inviscid": (inviscid, threads)},
+                   default_steps(dambreak_count(resolution), quick), repeats, extra, full)
+
+
+def throughput_cases(name: str, scene: Scene, threads: Sequence[int], quick: bool,
+                     repeats: int) -> list[dict[str, Any]]:
     """One scene timed at every thread count."""
     steps = default_steps(sum(len(p.points) for p in [*scene.fluids, *scene.walls, *scene.bodies]), quick)
-    rows = []
-    for t in threads:
-        rows.append({**time_case(scene, t, steps, max(2, steps // 10)), "scene": name, "group": "throughput",
-                     "physics": "full"})
-        print(f"  {name} N={rows[-1]['particles']} threads={t}: {rows[-1]['wall_time']:.3f} s", flush=True)
-    nb = mean_neighbours(scene)  # after the timing, so its pair arrays do not raise the peak RSS
-    return [{**row, "mean_neighbours": nb[0], "mean_neighbours_all": nb[1]} for row in rows]
+    extra = {f"{name}/t{t}": {"scene": name, "group": "throughput", "physics": "full"} for t in threads}
+    return best_of({f"{name}/t{t}": (scene, t) for t in threads}, steps, repeats, extra, scene)
 
 
 def run_cases(sizes: Sequence[float], size_3d: float, physics_size: float, threads: Sequence[int],
@@ -166,10 +169,10 @@ def run_cases(sizes: Sequence[float], size_3d: float, physics_size: float, threa
     plan: list[tuple[int, Callable[[], list[dict[str, Any]]]]] = []
     for r in sorted({nearest(dambreak_count, s) for s in sizes}):
         plan.append((dambreak_count(r), lambda r=r: throughput_cases("dambreak_2d", dambreak_scene(r, "verlet"),
-                                                                     threads, quick)))
+                                                                     threads, quick, repeats)))
     n3 = nearest(still_water_count, size_3d)
     plan.append((still_water_count(n3), lambda: throughput_cases("still_water_3d", still_water_scene(n3, "verlet"),
-                                                                 threads, quick)))
+                                                                 threads, quick, repeats)))
     rp = nearest(dambreak_count, physics_size)
     plan.append((dambreak_count(rp), lambda: physics_cases(rp, threads[0], quick, repeats)))
     records: list[dict[str, Any]] = []
@@ -210,6 +213,7 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "peak_rss_per_particle": ("B", "process peak RSS (ru_maxrss, whole run so far) / particles"),
     "rss_increase_per_particle": ("B", "RSS growth from building the simulation and warming up / particles"),
     "speedup": ("1", "wall time with 1 thread / wall time with this many threads"),
+    "load_1min": ("1", "1-minute load average when the run started (the machine is shared)"),
 }
 
 
@@ -241,7 +245,7 @@ def to_dataset(records: list[dict[str, Any]], attrs: dict[str, Any]) -> xr.Datas
 def markdown_table(records: list[dict[str, Any]]) -> str:
     """The per-case results as a Markdown table."""
     head = ("| case | physics | N | threads | steps | wall (s) | Mpart-steps/s | Minteract/s | neighbours "
-            "fluid/all | sort/inter/integ/probes % | ns/part-step | speed-up | peak RSS/N (B) | RSS growth/N (B) |")
+            "fluid/all | sort/inter/integ/probes % | ns/part-step | speed-up | peak RSS/N (B) | RSS growth/N (B) | load |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in records:
         split = "/".join(f"{100 * t / r['wall_time']:.0f}" for t in r["phase_time"])
@@ -249,7 +253,7 @@ def markdown_table(records: list[dict[str, Any]]) -> str:
                      f"{r['wall_time']:.3f} | {r['particle_steps_per_s'] / 1e6:.2f} | "
                      f"{r['interactions_per_s'] / 1e6:.1f} | {r['mean_neighbours']:.1f}/{r['mean_neighbours_all']:.1f}"
                      f" | {split} | {r['cost_ns']:.0f} | {r['speedup']:.2f} | {r['peak_rss_per_particle']:.0f} | "
-                     f"{r['rss_increase_per_particle']:.0f} |")
+                     f"{r['rss_increase_per_particle']:.0f} | {r['load_1min']:.1f} |")
     return "\n".join(lines)
 
 
@@ -293,7 +297,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--size-3d", type=float, default=None, help="3-D still-water size (default 1e5)")
     ap.add_argument("--physics-size", type=float, default=None, help="full-vs-inviscid size (default 1e5)")
     ap.add_argument("--threads", default="1,2", help="thread counts, 1 first")
-    ap.add_argument("--repeats", type=int, default=2, help="alternating repeats of the physics comparison")
+    ap.add_argument("--repeats", type=int, default=None,
+                    help="interleaved repeats per case, fastest kept (default 2; 1 with --quick)")
     args = ap.parse_args(argv)
     sizes = [float(s) for s in (args.sizes or ("2e3,1e4" if args.quick else "1e4,1e5,1e6")).split(",")]
     size_3d = args.size_3d or (2e3 if args.quick else 1e5)
@@ -305,17 +310,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         warnings.warn(f"1-minute load {load[0]:.2f} > 0.5: the machine is busy, timings will be pessimistic "
                       "and thread speed-ups understated", stacklevel=1)
     start = time.perf_counter()
-    records = run_cases(sizes, size_3d, physics_size, threads, args.quick, max(1, args.repeats))
+    repeats = max(1, args.repeats or (1 if args.quick else 2))
+    records = run_cases(sizes, size_3d, physics_size, threads, args.quick, repeats)
     wall = time.perf_counter() - start
     end_load = os.getloadavg()
     options = {"sizes": sizes, "size_3d": size_3d, "physics_size": physics_size, "threads": threads,
-               "quick": args.quick, "repeats": args.repeats, "smoothing_length_factor": H_FACTOR}
+               "quick": args.quick, "repeats": repeats, "smoothing_length_factor": H_FACTOR}
     attrs = provenance_attrs(options, max(threads), wall, extra={
         **machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
         "integrator": "verlet", "benchmark": "sphlab engine throughput",
         "physics_2d": repr(dambreak_scene(4, "verlet").physics),
         "physics_3d": repr(still_water_scene(4, "verlet").physics),
-        "note": "timings exclude scene building and the warm-up steps; peak RSS is the process peak so far"})
+        "note": f"fastest of {repeats} interleaved runs per case; timings exclude scene building and warm-up; "
+                "peak RSS is the process peak so far (cases run smallest first)"})
     ds = to_dataset(records, attrs)
     args.out.mkdir(parents=True, exist_ok=True)
     write_dataset(ds, args.out / "bench_engine.nc")

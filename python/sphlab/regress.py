@@ -29,7 +29,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import xarray as xr
 
 from sphlab import study
@@ -238,7 +237,7 @@ def update(name: str, why: str, results: dict[str, xr.Dataset] | None = None,
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(doc, fh, indent=2, sort_keys=False, default=_np_default)
+            json.dump(doc, fh, indent=2)
             fh.write("\n")
             fh.flush()
             os.fsync(fh.fileno())
@@ -248,9 +247,3 @@ def update(name: str, why: str, results: dict[str, xr.Dataset] | None = None,
         Path(tmp).unlink(missing_ok=True)
         raise
     return p
-
-
-def _np_default(obj: Any) -> Any:
-    if isinstance(obj, np.generic):
-        return obj.item()
-    raise TypeError(f"Object of type {type(obj).__name__} is not JSON serializable")
