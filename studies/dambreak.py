@@ -18,6 +18,7 @@ import xarray as xr
 
 from sphlab import analysis, geometry
 from sphlab.compare import Metric, comparison_dataset
+from sphlab.errors import SceneError
 from sphlab.scene import (ArtificialViscosity, Domain, Fluid, Output, Physics, PointProbes, Scene, SoundSpeed,
                           Wall)
 
@@ -50,7 +51,9 @@ def time_scale(a: float) -> float:
 def build(params: dict[str, Any]) -> Scene:
     p = {**DEFAULTS, **params}
     a = float(p["column_width"])
-    dx = a / int(p["resolution"])
+    if not (isinstance(p["resolution"], int) and p["resolution"] >= 4):
+        raise SceneError(f"resolution: particles across the column width a, an integer >= 4, got {p['resolution']!r}")
+    dx = a / p["resolution"]
     h = p["smoothing_length_factor"] * dx
     layers = geometry.wall_layers(dx, h)
     tank_length, tank_height = 4 * a, 3 * a

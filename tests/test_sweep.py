@@ -95,6 +95,21 @@ def test_interrupted_sweep_resumes_only_missing_cases(tmp_path, uninterrupted):
     xr.testing.assert_identical(rerun, resumed)
 
 
+def test_worker_processes_give_the_same_result(tmp_path, uninterrupted):
+    _, fresh = uninterrupted
+    ds = run_sweep(_sweep(), tmp_path, workers=2, threads_per_case=1, progress=False)  # processes=True
+    xr.testing.assert_identical(_without_wall_time(ds), _without_wall_time(fresh))
+
+
+def test_existing_scheduler(tmp_path, uninterrupted):
+    from distributed import LocalCluster
+
+    _, fresh = uninterrupted
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=False) as cluster:
+        ds = run_sweep(_sweep(), tmp_path, scheduler=cluster.scheduler_address, progress=False)
+    xr.testing.assert_identical(_without_wall_time(ds), _without_wall_time(fresh))
+
+
 def test_failing_case_is_recorded_and_others_finish(tmp_path):
     sweep = Sweep("dambreak", "smoke", {"resolution": [0, 10]}, dict(OVERRIDES))  # a/dx = 0 cannot build
     ds = run_sweep(sweep, tmp_path, workers=2, **RUN)
@@ -102,9 +117,9 @@ def test_failing_case_is_recorded_and_others_finish(tmp_path):
     assert ds.attrs["cases_failed"] == 1 and ds.attrs["cases_done"] == 1
     assert np.isnan(ds["impact_time"].sel(resolution=0)) and np.isnan(ds["ours"].sel(resolution=0)).all()
     assert np.isfinite(ds["front_resolution"].sel(resolution=10))
-    assert "ZeroDivisionError" in str(ds["error"].sel(resolution=0).values)
+    assert "SceneError" in str(ds["error"].sel(resolution=0).values)
     rec = json.loads((tmp_path / "dambreak" / "sweep" / str(ds["case_key"].values[0]) / "case.json").read_text())
-    assert rec["status"] == "failed" and rec["error_type"] == "ZeroDivisionError"
+    assert rec["status"] == "failed" and rec["error_type"] == "SceneError"
     assert "Traceback" in rec["traceback"] and rec["parameters"]["resolution"] == 0
 
 

@@ -12,6 +12,7 @@ import errno
 import json
 import os
 import secrets
+import threading
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -94,6 +95,11 @@ def _safe_attr(value: Any) -> Any:
         return str(value)
 
 
+# The netCDF/HDF5 C libraries are not thread-safe: two threads writing at once crash the process
+# (seen in threaded dask sweeps). Every netCDF access in sphlab goes through this lock.
+NETCDF_LOCK = threading.RLock()
+
+
 def write_dataset(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
     """Write ``ds`` to netCDF-4 at ``path`` atomically and return the path.
 
@@ -107,7 +113,8 @@ def write_dataset(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
     for name, var in out.variables.items():
         var.attrs = {str(k): _safe_attr(v) for k, v in ds.variables[name].attrs.items()}
 
-    return _atomic_write(path, lambda tmp: out.to_netcdf(tmp, mode="w", engine="netcdf4"))
+    with NETCDF_LOCK:
+        return _atomic_write(path, lambda tmp: out.to_netcdf(tmp, mode="w", engine="netcdf4"))
 
 
 def read_dataset(path: str | os.PathLike[str]) -> xr.Dataset:
@@ -122,7 +129,7 @@ def read_dataset(path: str | os.PathLike[str]) -> xr.Dataset:
     try:
         # load() inside the context so the handle is closed before returning: callers may
         # overwrite the file next (os.replace of an open HDF5 file breaks on Windows/NFS).
-        with xr.open_dataset(p, engine="netcdf4", cache=False) as ds:
+        with NETCDF_LOCK, xr.open_dataset(p, engine="netcdf4", cache=False) as ds:
             return ds.load()
     except (PermissionError, IsADirectoryError):
         raise  # not corruption; the OS message is the useful one

@@ -65,6 +65,10 @@ def parameters(study: ModuleType, preset: str, overrides: dict[str, Any] | None 
     if preset not in study.PRESETS:
         raise KeyError(f"unknown preset {preset!r}; choose one of {list(study.PRESETS)}")
     params = dict(study.PRESETS[preset])
+    known = set(getattr(study, "DEFAULTS", {})).union(*study.PRESETS.values(), {"preset"})
+    unknown = sorted(set(overrides or {}) - known)
+    if unknown:
+        raise KeyError(f"unknown parameter(s) {unknown} for this study; known: {sorted(known)}")
     params.update(overrides or {})
     params["preset"] = preset
     reason = params.get("too_large_for_this_machine")

@@ -40,7 +40,7 @@ __all__ = ["Sweep", "run_case", "run_sweep", "engine_version"]
 _SNAPSHOT_DIMS = ("snapshot_time", "particle")
 # netCDF-C/HDF5 are not thread-safe: concurrent writes from threaded workers (processes=False)
 # segfault, so this process serialises its netCDF I/O.
-_NETCDF_LOCK = threading.Lock()
+_NETCDF_LOCK = io.NETCDF_LOCK  # shared with sphlab.io (re-entrant)
 
 
 def engine_version() -> str:
@@ -69,17 +69,14 @@ class Sweep:
     overrides: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if not self.axes:
-            raise ValueError("a sweep needs at least one axis")
+        self.axes = {name: list(values) for name, values in self.axes.items()}
         for name, values in self.axes.items():
-            values = list(values)
-            if not values:
-                raise ValueError(f"sweep axis {name!r} has no values")
-            if any(np.ndim(v) != 0 for v in values):
-                raise ValueError(f"sweep axis {name!r}: values must be scalars, got {values!r}")
+            if not values or any(np.ndim(v) != 0 for v in values):
+                raise ValueError(f"sweep axis {name!r}: give a non-empty list of scalars, not {values!r}")
             if len({_canonical(v) for v in values}) != len(values):
                 raise ValueError(f"sweep axis {name!r} has repeated values: {values!r}")
-            self.axes[name] = values
+        if not self.axes:
+            raise ValueError("a sweep needs at least one axis")
 
     def cases(self) -> list[dict[str, Any]]:
         """The axis values of every case: the Cartesian product, last axis varying fastest."""
@@ -98,15 +95,12 @@ class Sweep:
         return hashlib.sha256(_canonical(payload).encode()).hexdigest()[:16]
 
 
-def _write_json(path: Path, data: dict[str, Any]) -> None:
-    text = json.dumps(data, indent=1, sort_keys=True, default=json_default)
-    io._atomic_write(path, lambda tmp: tmp.write_text(text, "utf-8"))
-
-
-def _record(params: dict[str, Any], case_dir: Path, status: str, **extra: Any) -> dict[str, Any]:
-    return {"key": case_dir.name, "parameters": params, "status": status, "finished_utc": _now(),
-            "engine_version": engine_version(), "git_commit": git_commit(), "hostname": socket.gethostname(),
-            **extra}
+def _write_record(case_dir: Path, params: dict[str, Any], status: str, **extra: Any) -> None:
+    """Write ``case_dir/case.json`` atomically (the marker of a finished case)."""
+    rec = {"key": case_dir.name, "parameters": params, "status": status, "finished_utc": _now(),
+           "engine_version": engine_version(), "git_commit": git_commit(), "hostname": socket.gethostname(), **extra}
+    text = json.dumps(rec, indent=1, sort_keys=True, default=json_default)
+    io._atomic_write(case_dir / "case.json", lambda tmp: tmp.write_text(text, "utf-8"))
 
 
 def _failure(err: BaseException) -> dict[str, str]:
@@ -123,8 +117,7 @@ def run_case(study: str, preset: str, params: dict[str, Any], case_dir: str | Pa
     case_dir = Path(case_dir)
     case_dir.mkdir(parents=True, exist_ok=True)
     (case_dir / "case.json").unlink(missing_ok=True)  # a case.json always describes its files
-    started, t0 = _now(), time.perf_counter()
-    info = {"study": study, "preset": preset, "started_utc": started, "threads": threads}
+    started, t0, status, failure = _now(), time.perf_counter(), "done", {}
     try:
         mod = _study.load(study)
         scene = mod.build(params)
@@ -141,11 +134,9 @@ def run_case(study: str, preset: str, params: dict[str, Any], case_dir: str | Pa
             io.write_dataset(derived, case_dir / "derived.nc")
             io.write_dataset(comparison, case_dir / "comparison.nc")
     except Exception as err:  # recorded, never raised: one bad case must not stop a sweep
-        _write_json(case_dir / "case.json", _record(params, case_dir, "failed", **info, **_failure(err),
-                                                    wall_time_s=time.perf_counter() - t0))
-        return case_dir
-    _write_json(case_dir / "case.json", _record(params, case_dir, "done", **info,
-                                                wall_time_s=time.perf_counter() - t0))
+        status, failure = "failed", _failure(err)
+    _write_record(case_dir, params, status, study=study, preset=preset, started_utc=started, threads=threads,
+                  wall_time_s=time.perf_counter() - t0, **failure)
     return case_dir
 
 
@@ -193,11 +184,12 @@ def _merge(sweep: Sweep, cases: list[dict], dirs: list[Path], records: list[dict
     parts = [_case_dataset(sweep, c, d, r) for c, d, r in zip(cases, dirs, records)]
     shape = [len(v) for v in sweep.axes.values()]
     ds = xr.combine_nested(_nest(parts, shape), concat_dim=list(sweep.axes), fill_value=np.nan,
-                           combine_attrs="drop")
-    status = [r["status"] for r in records]
+                           combine_attrs="drop_conflicts")
+    ds = ds.assign_coords({n: ds[n].assign_attrs(long_name=f"sweep axis: parameter {n}") for n in sweep.axes})
+    done = sum(r["status"] == "done" for r in records)
     ds.attrs = {"study": sweep.study, "preset": sweep.preset, "engine_version": engine_version(),
-                "axes_json": _canonical(sweep.axes), "overrides_json": _canonical(sweep.overrides),
-                "cases": len(records), "cases_done": status.count("done"), "cases_failed": len(status) - status.count("done"),
+                "axes_json": json.dumps(sweep.axes, default=json_default), "overrides_json": _canonical(sweep.overrides),
+                "cases": len(records), "cases_done": done, "cases_failed": len(records) - done,
                 "wall_time_s": float(np.nansum(ds["wall_time_s"].values)), "git_commit": git_commit()}
     return ds
 
@@ -247,8 +239,7 @@ def run_sweep(sweep: Sweep, out: str | Path = "results", scheduler: str | None =
     root = Path(out).resolve() / sweep.study
     dirs = [root / "sweep" / sweep.case_key(p) for p in params]
     records = [_load_record(d) for d in dirs]
-    todo = [i for i, r in enumerate(records)
-            if r is None or (r["status"] != "done" and (retry_failed or r["status"] != "failed"))]
+    todo = [i for i, r in enumerate(records) if r is None or (r["status"] != "done" and retry_failed)]
     kept = [str(r["status"]) for i, r in enumerate(records) if i not in todo and r is not None]
     counts = {"done": kept.count("done"), "running": 0, "failed": len(kept) - kept.count("done")}
     if todo:
@@ -275,12 +266,11 @@ def run_sweep(sweep: Sweep, out: str | Path = "results", scheduler: str | None =
                 try:
                     fut.result()
                 except Exception as err:  # the task itself died (worker lost, cancelled, ...)
-                    _write_json(dirs[i] / "case.json", _record(params[i], dirs[i], "failed", **_failure(err)))
-                records[i] = _load_record(dirs[i]) or {"status": "failed", "error_type": "MissingResult",
-                                                       "error_message": "case.json not written"}
+                    _write_record(dirs[i], params[i], "failed", **_failure(err))
+                records[i] = _load_record(dirs[i]) or {  # e.g. OUT is not shared with the workers
+                    "status": "failed", "error_type": "FileNotFoundError",
+                    "error_message": f"no case.json in {dirs[i]} on the client (is OUT shared with the workers?)"}
                 counts["done" if records[i]["status"] == "done" else "failed"] += 1
-                counts["running"] = len(futures)
-                bar.set_postfix(counts, refresh=False)
                 bar.update(1)
                 if on_case_done is not None:  # before submitting more: raising here orphans no case
                     on_case_done(dirs[i].name)
