@@ -8,7 +8,7 @@ SOURCES := $(shell find engine python studies reference_data -type f -not -name 
 PRESET ?= quick
 OUT ?= results
 
-.PHONY: install test study-% bench-engine figures report clean
+.PHONY: install test study-% bench-engine bench-accuracy figures report clean
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +27,9 @@ test: $(STAMP)
 
 study-%: $(STAMP)
 	$(VENV)/bin/sphlab study $* --preset $(PRESET) --out $(OUT)
+
+bench-accuracy: $(STAMP)
+	$(PY) -m sphlab.accuracy --out $(OUT)
 
 bench-engine: $(STAMP)
 	$(PY) -m sphlab.bench --out $(OUT)

@@ -35,6 +35,10 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 DEFAULTS = {"alpha": 0.01, "delta": 0.1, "sound_speed_coefficient": 10.0, "smoothing_length_factor": 1.5,
             "courant": 0.2, "integrator": "symplectic"}
+# Runtime against error (make bench-accuracy): three resolutions up to the wall impact.
+ACCURACY = {"axis": "resolution", "values": [20, 30, 45], "preset": "smoke", "spacing": "front_resolution",
+            "quantities": ["impact_time"], "error_metric": "front_mad_vs_koshizuka_oka_1996_experiment",
+            "overrides": {"snapshots_T": []}}
 REFERENCES = ["koshizuka_oka_1996_experiment", "martin_moyce_1952_a2.25in", "martin_moyce_1952_a1.125in",
               "koshizuka_oka_1996_mps"]
 # Stated tolerances on the mean |Z - Z_ref| (goal of the engine-core issue for the quick preset
