@@ -245,7 +245,8 @@ def to_dataset(records: list[dict[str, Any]], attrs: dict[str, Any]) -> xr.Datas
 def markdown_table(records: list[dict[str, Any]]) -> str:
     """The per-case results as a Markdown table."""
     head = ("| case | physics | N | threads | steps | wall (s) | Mpart-steps/s | Minteract/s | neighbours "
-            "fluid/all | sort/inter/integ/probes % | ns/part-step | speed-up | peak RSS/N (B) | RSS growth/N (B) | load |")
+            "fluid/all | sort/inter/integ/probes % | ns/part-step | speed-up | peak RSS/N (B) | "
+            "RSS growth/N (B) | load |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in records:
         split = "/".join(f"{100 * t / r['wall_time']:.0f}" for t in r["phase_time"])
@@ -272,7 +273,7 @@ def plot(records: list[dict[str, Any]], path: Path) -> None:
             if rs:
                 ax.loglog([r["particles"] for r in rs], [r["cost_ns"] for r in rs], marker, label=f"{scene}, {t} thr")
     ax.set(xlabel="particles N", ylabel="ns per particle-step", title="Engine cost (Verlet)")
-    ax.legend()
+    ax.legend(loc="lower right", fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
     names = [f"{r['scene'][:8]} {r['physics'][:4]} N={r['particles']:.0e} t{r['threads']}" for r in records]
     left = np.zeros(len(records))

@@ -21,18 +21,125 @@ def _overrides(pairs: list[str]) -> dict:
     return out
 
 
+def _axes(pairs: list[str]) -> dict[str, list]:
+    """--axis name=v1,v2,... -> {name: [v1, v2, ...]} with JSON-parsed values."""
+    axes = {}
+    for pair in pairs:
+        key, sep, values = pair.partition("=")
+        if not sep or not values:
+            raise SystemExit(f"--axis expects NAME=V1,V2,..., got {pair!r}")
+        axes[key] = [_overrides([f"v={v}"])["v"] for v in values.split(",")]
+    return axes
+
+
+def _print_comparison(comp, out: str, name: str) -> None:
+    from sphlab.compare import format_table
+
+    print(format_table(comp))
+    print(f"\nwall time {comp.attrs['wall_time_s']:.1f} s, {comp.attrs['particle_count']} particles, "
+          f"{comp.attrs['steps']} steps, {comp.attrs['particle_steps_per_s']:.3g} particle-steps/s")
+    print(f"results in {out}/{name}/")
+
+
+def _cmd_study(args) -> int:
+    from sphlab import study
+
+    if args.scheduler:
+        sweeps = getattr(study.load(args.name), "SWEEPS", {})
+        if args.preset not in sweeps:
+            print(f"sphlab study: {args.name!r} preset {args.preset!r} defines no sweep; --scheduler runs sweeps "
+                  "(use 'sphlab sweep NAME --axis KEY=V1,V2 --scheduler ADDRESS')", file=sys.stderr)
+            return 2
+        return _run_sweep(args.name, args.preset, sweeps[args.preset], _overrides(args.set), args)
+    results = study.run_study(args.name, args.preset, args.out, threads=args.threads,
+                              overrides=_overrides(args.set), progress=not args.no_progress, force=args.force)
+    _print_comparison(results["comparison"], args.out, args.name)
+    return 0
+
+
+def _run_sweep(name: str, preset: str, axes: dict, overrides: dict, args) -> int:
+    from sphlab.sweep import Sweep, run_sweep
+
+    ds = run_sweep(Sweep(name, preset, axes, overrides), out=args.out, scheduler=args.scheduler,
+                   workers=getattr(args, "workers", None), threads_per_case=args.threads,
+                   progress=not args.no_progress, force=args.force)
+    print(f"{ds.attrs['cases_done']} cases done, {ds.attrs['cases_failed']} failed; "
+          f"merged results in {args.out}/{name}/sweep.nc")
+    return 1 if ds.attrs["cases_failed"] else 0
+
+
+def _cmd_sweep(args) -> int:
+    return _run_sweep(args.name, args.preset, _axes(args.axis), _overrides(args.set), args)
+
+
+def _cmd_list(args) -> int:
+    from sphlab import study
+
+    for name, presets in study.available().items():
+        print(f"{name}: {', '.join(presets)}")
+    return 0
+
+
+def _cmd_figures(args) -> int:
+    from sphlab import study
+
+    for path in study.redraw(args.name, args.source):
+        print(path)
+    return 0
+
+
+def _cmd_regress(args) -> int:
+    from sphlab import regress
+
+    try:
+        if not args.update:
+            regress.load(args.name, args.dir)  # fail fast: unknown study or nothing stored
+        results = regress.run_smoke(args.name)
+    except (KeyError, FileNotFoundError, ValueError) as err:
+        print(f"sphlab regress: {err.args[0] if err.args else err}", file=sys.stderr)
+        return 2
+    if args.update:
+        if regress.path(args.name, args.dir).is_file():
+            print(regress.format_diff(regress.check(args.name, results, args.dir)))
+        print(f"updated {regress.update(args.name, args.why, results, args.dir)}")
+        return 0
+    mismatches = regress.check(args.name, results, args.dir)
+    print(regress.format_diff(mismatches) if mismatches else f"{args.name}: regression values within tolerance")
+    return 1 if mismatches else 0
+
+
+def _cmd_report(args) -> int:
+    from sphlab.report import write_report
+
+    try:
+        paths = write_report(args.source, args.out)
+    except FileNotFoundError as err:
+        print(f"sphlab report: {err}", file=sys.stderr)
+        return 2
+    print("\n".join(str(p) for p in paths))
+    return 0
+
+
+def _run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("name")
+    p.add_argument("--preset", default="quick")
+    p.add_argument("--out", default="results")
+    p.add_argument("--threads", type=int, default=None, help="engine threads (per case in a sweep)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a preset parameter (JSON value)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="an existing dask scheduler")
+    p.add_argument("--force", action="store_true", help="run a preset marked too large for this machine")
+    p.add_argument("--no-progress", action="store_true")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="sphlab", description="SPH validation workbench")
     sub = parser.add_subparsers(dest="command", required=True)
-    p_study = sub.add_parser("study", help="run a study: build, run, analyse, compare, figures")
-    p_study.add_argument("name")
-    p_study.add_argument("--preset", default="quick")
-    p_study.add_argument("--out", default="results")
-    p_study.add_argument("--threads", type=int, default=None)
-    p_study.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                         help="override a preset parameter (JSON value)")
-    p_study.add_argument("--force", action="store_true", help="run a preset marked too large for this machine")
-    p_study.add_argument("--no-progress", action="store_true")
+    _run_options(sub.add_parser("study", help="run a study: build, run, analyse, compare, figures"))
+    p_sweep = sub.add_parser("sweep", help="run a study over parameter axes on dask (cached per case)")
+    _run_options(p_sweep)
+    p_sweep.add_argument("--axis", action="append", default=[], required=True, metavar="KEY=V1,V2,...")
+    p_sweep.add_argument("--workers", type=int, default=None, help="local-cluster workers")
     p_fig = sub.add_parser("figures", help="redraw a study's figures from saved results")
     p_fig.add_argument("name")
     p_fig.add_argument("--from", dest="source", default="results")
@@ -48,55 +155,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command == "regress" and args.update and not (args.why or "").strip():
         p_reg.error("--update needs --why \"reason\"")
-
-    from sphlab import study
-
-    if args.command == "list":
-        for name, presets in study.available().items():
-            print(f"{name}: {', '.join(presets)}")
-        return 0
-    if args.command == "regress":
-        from sphlab import regress
-
-        try:
-            if not args.update:
-                regress.load(args.name, args.dir)  # fail fast: unknown study or nothing stored
-            results = regress.run_smoke(args.name)
-        except (KeyError, FileNotFoundError, ValueError) as err:
-            print(f"sphlab regress: {err.args[0] if err.args else err}", file=sys.stderr)
-            return 2
-        if args.update:
-            if regress.path(args.name, args.dir).is_file():
-                print(regress.format_diff(regress.check(args.name, results, args.dir)))
-            print(f"updated {regress.update(args.name, args.why, results, args.dir)}")
-            return 0
-        mismatches = regress.check(args.name, results, args.dir)
-        print(regress.format_diff(mismatches) if mismatches else f"{args.name}: regression values within tolerance")
-        return 1 if mismatches else 0
-    if args.command == "report":
-        from sphlab.report import write_report
-
-        try:
-            paths = write_report(args.source, args.out)
-        except FileNotFoundError as err:
-            print(f"sphlab report: {err}", file=sys.stderr)
-            return 2
-        print("\n".join(str(p) for p in paths))
-        return 0
-    if args.command == "figures":
-        for path in study.redraw(args.name, args.source):
-            print(path)
-        return 0
-    results = study.run_study(args.name, args.preset, args.out, threads=args.threads,
-                              overrides=_overrides(args.set), progress=not args.no_progress, force=args.force)
-    from sphlab.compare import format_table
-
-    comp = results["comparison"]
-    print(format_table(comp))
-    print(f"\nwall time {comp.attrs['wall_time_s']:.1f} s, {comp.attrs['particle_count']} particles, "
-          f"{comp.attrs['steps']} steps, {comp.attrs['particle_steps_per_s']:.3g} particle-steps/s")
-    print(f"results in {args.out}/{args.name}/")
-    return 0
+    handlers = {"study": _cmd_study, "sweep": _cmd_sweep, "list": _cmd_list, "figures": _cmd_figures,
+                "regress": _cmd_regress, "report": _cmd_report}
+    return handlers[args.command](args)
 
 
 if __name__ == "__main__":

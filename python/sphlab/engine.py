@@ -102,15 +102,15 @@ def make_config(scene: Scene, threads: int):
     cfg.sound_speed = p.sound_speed_value
     cfg.background_pressure = p.background_pressure
     cfg.gravity = np.asarray(p.gravity if p.gravity is not None else default_gravity(dim), float)
-    if isinstance(p.viscosity, ArtificialViscosity):
+    if isinstance(p.viscosity, ArtificialViscosity) and p.viscosity.alpha > 0:
         cfg.viscosity = _engine.ViscosityType.artificial
         cfg.artificial_alpha = p.viscosity.alpha
     elif isinstance(p.viscosity, LaminarViscosity):
         cfg.viscosity = _engine.ViscosityType.laminar
         cfg.kinematic_viscosity = p.viscosity.kinematic_viscosity
-    else:
+    else:  # None, or alpha = 0: the loop without the viscosity term (it would only add zeros)
         cfg.viscosity = _engine.ViscosityType.none
-    cfg.density_diffusion = p.density_diffusion is not None and p.density_diffusion > 0
+    cfg.density_diffusion = p.density_diffusion is not None and p.density_diffusion > 0  # delta = 0 likewise
     cfg.delta = p.density_diffusion or 0.0
     cfg.diffusion_hydrostatic_correction = p.density_diffusion_model == "fourtakas"
     cfg.shifting = p.shifting is not None
