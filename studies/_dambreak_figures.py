@@ -55,6 +55,11 @@ def draw(derived: xr.Dataset, comparison: xr.Dataset, outdir: Path, references: 
     if "snapshot_T" in derived.coords:
         n = derived.sizes["snapshot_time"]
         for field, label, cmap in (("velocity", "|u| (m/s)", "viridis"), ("pressure", "P (Pa)", "coolwarm")):
+            fluid_all = derived["kind"].values == 0
+            values_all = (np.linalg.norm(derived["velocity"].values, axis=-1) if field == "velocity"
+                          else derived["pressure"].values)[fluid_all]
+            # One colour scale for all panels, robust to the odd splash particle hitting the lid.
+            vmin, vmax = np.percentile(values_all, [1, 99])
             fig, axes = plt.subplots(int(np.ceil(n / 2)), 2, figsize=(9, 1.9 * np.ceil(n / 2)), squeeze=False)
             for k in range(axes.size):
                 ax = axes.flat[k]
@@ -66,7 +71,7 @@ def draw(derived: xr.Dataset, comparison: xr.Dataset, outdir: Path, references: 
                 fluid = s["kind"].values == 0
                 value = np.linalg.norm(s["velocity"].values, axis=1) if field == "velocity" else s["pressure"].values
                 ax.scatter(pos[~fluid, 0], pos[~fluid, 1], s=0.3, c="0.6")
-                sc = ax.scatter(pos[fluid, 0], pos[fluid, 1], s=0.5, c=value[fluid], cmap=cmap)
+                sc = ax.scatter(pos[fluid, 0], pos[fluid, 1], s=0.5, c=value[fluid], cmap=cmap, vmin=vmin, vmax=vmax)
                 ax.set_aspect("equal")
                 ax.set_title(f"T = {float(s['snapshot_T']):.2f}", fontsize=8)
                 fig.colorbar(sc, ax=ax, shrink=0.8, label=label)
