@@ -102,6 +102,29 @@ void bind_simulation_dim(py::module_& m, const std::string& suffix) {
             g.interval = interval;
             s.add_elevation_probes(std::move(g));
         }, py::arg("name"), py::arg("bases"), py::arg("top"), py::arg("step"), py::arg("interval"))
+        .def("add_layer_force", [](S& s, const std::string& name, std::int32_t body, Real distance, Real interval) {
+            LayerForceGroup<Dim> g;
+            g.name = name;
+            g.body = body;
+            g.distance = distance;
+            g.interval = interval;
+            s.add_layer_force(std::move(g));
+        }, py::arg("name"), py::arg("body"), py::arg("distance"), py::arg("interval"),
+           "Sample -sum m a over the fluid particles within distance of the body (thesis Sec. 4.3.3).")
+        .def("take_layer_forces", [](S& s) {
+            py::list out;
+            for (auto& g : s.layer_forces()) {
+                const py::ssize_t ns = static_cast<py::ssize_t>(g.times.size());
+                py::dict d;
+                d["name"] = g.name;
+                d["time"] = copy_reshaped(g.times, {ns});
+                d["values"] = copy_reshaped(g.values, {ns, Dim});
+                g.times.clear();
+                g.values.clear();
+                out.append(d);
+            }
+            return out;
+        })
         .def("take_point_probes", [](S& s) {
             py::list out;
             for (auto& g : s.point_probes()) {

@@ -124,6 +124,16 @@ void Simulation<Dim>::add_elevation_probes(ElevationProbeGroup<Dim> group) {
 }
 
 template <int Dim>
+void Simulation<Dim>::add_layer_force(LayerForceGroup<Dim> group) {
+    require(group.interval > 0.0, "interval", "sampling interval must be positive");
+    require(group.body >= 0 && group.body < static_cast<std::int32_t>(bodies_.size()), "body", "no such body");
+    require(group.distance > 0.0 && group.distance <= 2.0 * config_.smoothing_length, "distance",
+            "must be positive and at most the kernel support 2h");
+    group.next_time = time_;
+    layer_forces_.push_back(std::move(group));
+}
+
+template <int Dim>
 void Simulation<Dim>::set_diagnostics_interval(Real interval) {
     require(interval > 0.0, "interval", "diagnostics interval must be positive");
     diagnostic_series_.interval = interval;
@@ -362,6 +372,13 @@ void Simulation<Dim>::sample(bool force) {
         d.max_density_deviation.push_back(diag.max_density_deviation);
         for (int a = 0; a < Dim; ++a) d.momentum.push_back(diag.momentum[a]);
         d.next_time = next_after(d.interval);
+    }
+    for (auto& g : layer_forces_) {
+        if (!due(g.next_time, g.interval)) continue;
+        const Vec<Dim> f = layer_force(ps_, cells_, g.body, g.distance);
+        g.times.push_back(time_);
+        for (int a = 0; a < Dim; ++a) g.values.push_back(f[a]);
+        g.next_time = next_after(g.interval);
     }
     with_kernel<Dim>(config_.kernel, params_.h, [&](const auto& kernel) {
         for (auto& g : point_probes_) {

@@ -7,7 +7,7 @@ from scipy.spatial import cKDTree
 
 from sphlab.errors import SceneError
 from sphlab.scene import (INTEGRATORS, KERNELS, ArtificialViscosity, ConstantVelocity, ElevationProbes,
-                          LaminarViscosity, Oscillation, PointProbes, Rotation, Scene, Shifting, SoundSpeed,
+                          LaminarViscosity, LayerForce, Oscillation, PointProbes, Rotation, Scene, Shifting, SoundSpeed,
                           TabulatedMotion, finite)
 
 
@@ -190,6 +190,11 @@ def validate_scene(scene: Scene) -> None:
             _points(np.asarray(pr.positions, dtype=float).reshape(-1, dim - 1), dim - 1, f"probes[{k}].positions")
             if finite(pr.top, f"probes[{k}].top") <= finite(pr.bottom, f"probes[{k}].bottom"):
                 raise SceneError(f"probes[{k}].top: must exceed bottom")
+        elif isinstance(pr, LayerForce):
+            if pr.body not in names:
+                raise SceneError(f"probes[{k}].body: no body named {pr.body!r}; bodies: {sorted(names)}")
+            if pr.distance is not None and not 0 < finite(pr.distance, f"probes[{k}].distance") <= support:
+                raise SceneError(f"probes[{k}].distance: must lie in (0, 2h = {support:g}]")
         else:
             raise SceneError(f"probes[{k}]: unknown probe type {type(pr).__name__}")
     for t in scene.output.snapshot_times:

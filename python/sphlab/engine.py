@@ -8,8 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sphlab.errors import SceneError
-from sphlab.scene import (ArtificialViscosity, ConstantVelocity, ElevationProbes, LaminarViscosity, Oscillation,
-                          PointProbes, Rotation, Scene, TabulatedMotion)
+from sphlab.scene import (ArtificialViscosity, ConstantVelocity, ElevationProbes, LaminarViscosity, LayerForce,
+                          Oscillation, PointProbes, Rotation, Scene, TabulatedMotion)
 
 # libgomp's default spin-wait (300k spins) collapses throughput when another process holds a
 # core, while a passive wait costs ~0.1 ms per parallel region on this VM. A short spin is the
@@ -183,6 +183,12 @@ def build_simulation(scene: Scene, threads: int | None = None) -> EngineHandle:
             bases = np.column_stack([pts, np.full(len(pts), pr.bottom)])
             step = pr.step if pr.step is not None else scene.particle_spacing / 4
             sim.add_elevation_probes(pr.name, np.ascontiguousarray(bases), pr.top, step, pr.interval)
+        elif isinstance(pr, LayerForce):
+            names = [b.name for b in scene.bodies]
+            distance = pr.distance if pr.distance is not None else min(1.5 * scene.particle_spacing,
+                                                                        2 * scene.smoothing_length)
+            sim.add_layer_force(pr.name, names.index(pr.body), distance, pr.interval)
+            continue
         probe_points[pr.name] = pts
     interval = scene.output.diagnostics_interval or scene.end_time / 200
     sim.set_diagnostics_interval(interval)

@@ -16,7 +16,7 @@ from tqdm.auto import tqdm
 from sphlab.engine import EngineHandle, build_simulation
 from sphlab.errors import BlowUpError
 from sphlab.provenance import provenance_attrs
-from sphlab.scene import ElevationProbes, PointProbes, Scene
+from sphlab.scene import ElevationProbes, LayerForce, PointProbes, Scene
 
 
 def axis_names(dim: int) -> list[str]:
@@ -46,7 +46,7 @@ class _Recorder:
 
     def collect(self) -> None:
         sim = self.handle.simulation
-        for group in sim.take_point_probes() + sim.take_elevation_probes():
+        for group in sim.take_point_probes() + sim.take_elevation_probes() + sim.take_layer_forces():
             self.probes.setdefault(group["name"], []).append(group)
         self.bodies.append(sim.take_body_forces())
         self.diagnostics.append(sim.take_diagnostics())
@@ -78,6 +78,10 @@ class _Recorder:
             vals = self._cat(chunks, "values")
             tdim, pdim = f"{probe.name}_time", f"{probe.name}_point"
             ds = ds.assign_coords({tdim: _var(tdim, t, "s", f"sample time of probe {probe.name}")})
+            if isinstance(probe, LayerForce):
+                ds[f"{probe.name}_force"] = _var((tdim, "xyz"), vals, "N (per m in 2-D)",
+                                                f"-sum m a over the first fluid layer around body {probe.body}")
+                continue
             pts = h.probe_points[probe.name]
             if isinstance(probe, PointProbes):
                 ds[f"{probe.name}_position"] = _var((pdim, "xyz"), pts, "m", "probe position at t = 0")

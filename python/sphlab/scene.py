@@ -194,7 +194,19 @@ class ElevationProbes:
     step: float | None = None  # default: particle_spacing / 4
 
 
-Probe = PointProbes | ElevationProbes
+@dataclass
+class LayerForce:
+    """The force on body ``body`` measured as in thesis Sec. 4.3.3: minus the mass times the
+    acceleration of the fluid particles within ``distance`` of the body (its first fluid layer;
+    default 1.5 particle spacings, at most the kernel support), sampled every ``interval``."""
+
+    name: str
+    body: str
+    interval: float
+    distance: float | None = None
+
+
+Probe = PointProbes | ElevationProbes | LayerForce
 
 
 @dataclass

@@ -39,6 +39,19 @@ struct ElevationProbeGroup {
     std::vector<Real> values;  // [sample][line], NaN for a dry line
 };
 
+// Force on a body measured as the thesis does (Sec. 4.3.3): minus the mass times acceleration of
+// the fluid particles within `distance` of any particle of the body (its first fluid layer).
+template <int Dim>
+struct LayerForceGroup {
+    std::string name;
+    std::int32_t body = 0;
+    Real distance = 0.0;
+    Real interval = 0.0;
+    Real next_time = 0.0;
+    std::vector<Real> times;
+    std::vector<Real> values;  // [sample][Dim]
+};
+
 // f(x) = sum_l f_l V_l W(x - x_l) / sum_l V_l W(x - x_l) over fluid particles, V_l = m_l / rho_l.
 // Writes NaN values (and a zero kernel sum) where no fluid particle is within the support.
 template <int Dim, class Kernel>
@@ -87,6 +100,27 @@ Real free_surface_elevation(const ParticleSet<Dim>& ps, const CellList<Dim>& cel
         previous = f;
     }
     return std::numeric_limits<Real>::quiet_NaN();
+}
+
+}  // namespace sphlab
+
+namespace sphlab {
+
+// Sum of -m a over fluid particles closer than `distance` to a particle of `body` (distance must
+// not exceed the kernel support, the reach of the cell search).
+template <int Dim>
+Vec<Dim> layer_force(const ParticleSet<Dim>& ps, const CellList<Dim>& cells, std::int32_t body, Real distance) {
+    const Real d2 = distance * distance;
+    Vec<Dim> total = Vec<Dim>::Zero();
+    for (std::size_t i = 0; i < ps.size(); ++i) {  // serial: a fixed summation order
+        if (!is_fluid(ps.kind[i])) continue;
+        bool near = false;
+        cells.for_each_neighbour(ps.position[i], ps.position, [&](std::uint32_t j, const Vec<Dim>&, Real r2) {
+            near = near || (ps.body_id[j] == body && r2 < d2);
+        });
+        if (near) total -= ps.mass[i] * ps.acceleration[i];
+    }
+    return total;
 }
 
 }  // namespace sphlab

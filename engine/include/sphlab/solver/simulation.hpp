@@ -73,9 +73,11 @@ public:
 
     void add_point_probes(PointProbeGroup<Dim> group);
     void add_elevation_probes(ElevationProbeGroup<Dim> group);
+    void add_layer_force(LayerForceGroup<Dim> group);
     void set_diagnostics_interval(Real interval);
     std::vector<PointProbeGroup<Dim>>& point_probes() { return point_probes_; }
     std::vector<ElevationProbeGroup<Dim>>& elevation_probes() { return elevation_probes_; }
+    std::vector<LayerForceGroup<Dim>>& layer_forces() { return layer_forces_; }
     BodyForceSeries<Dim>& body_forces() { return body_forces_; }
     DiagnosticSeries<Dim>& diagnostic_series() { return diagnostic_series_; }
 
@@ -115,6 +117,7 @@ private:
     TimeStepLimit limit_;
     std::vector<PointProbeGroup<Dim>> point_probes_;
     std::vector<ElevationProbeGroup<Dim>> elevation_probes_;
+    std::vector<LayerForceGroup<Dim>> layer_forces_;
     BodyForceSeries<Dim> body_forces_;
     DiagnosticSeries<Dim> diagnostic_series_;
 };
