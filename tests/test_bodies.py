@@ -69,3 +69,31 @@ def test_prescribed_motion_is_followed_exactly(motion):
         w = (t - 0.05) / 0.05
         expected = plate + (1 - w) * np.array([0.002, 0.001]) + w * np.array([0.0, 0.004])
     np.testing.assert_allclose(pos, expected, atol=1e-12)
+
+
+def test_moment_about_an_offset_reference_point():
+    """Moments are about the body's reference point: offset by -0.1 m in x from the centroid, the
+    buoyancy gives the counter-clockwise moment r_x F_z = 0.1 F_z."""
+    scene, area = _tank_with_block(end_time=0.5)
+    block = scene.bodies[0].points
+    centroid = block.mean(axis=0)
+    scene.bodies = [Body("block", block, reference_point=tuple(centroid - [0.1, 0]))]
+    ds = run(scene, progress=False)
+    late = ds.where(ds["body_time"] > 0.3, drop=True)
+    fz = float(late["body_force"].sel(body="block", xyz="z").mean())
+    m = float(late["body_moment"].sel(body="block").mean())
+    assert m == pytest.approx(0.1 * fz, rel=0.02)
+
+
+def test_moving_probe_samples_the_hydrostatic_profile():
+    from sphlab.scene import PointProbes
+
+    scene = hydrostatic_tank(end_time=0.6, sound_coefficient=20.0)
+    # A probe rising at 0.5 m/s from z = 0.05 m: pressure falls as rho g (H - z(t)).
+    scene.probes = [PointProbes("rising", np.array([[0.25, 0.05]]), interval=0.02, velocity=(0.0, 0.5))]
+    ds = run(scene, progress=False)
+    t = ds["rising_time"].values
+    z = 0.05 + 0.5 * t
+    sel = (t > 0.2) & (z < 0.4)
+    p = ds["rising_pressure"].values[sel, 0]
+    np.testing.assert_allclose(p, RHO * G * (0.5 - z[sel]), rtol=0.03)

@@ -36,23 +36,25 @@ def _print_comparison(comp, out: str, name: str) -> None:
     from sphlab.compare import format_table
 
     print(format_table(comp))
-    print(f"\nwall time {comp.attrs['wall_time_s']:.1f} s, {comp.attrs['particle_count']} particles, "
-          f"{comp.attrs['steps']} steps, {comp.attrs['particle_steps_per_s']:.3g} particle-steps/s")
+    if comp.attrs.get("result_kind") == "sweep":
+        print(f"\nwall time {comp.attrs['wall_time_s']:.1f} s for {comp.attrs['cases']} cases")
+    else:
+        print(f"\nwall time {comp.attrs['wall_time_s']:.1f} s, {comp.attrs['particle_count']} particles, "
+              f"{comp.attrs['steps']} steps, {comp.attrs['particle_steps_per_s']:.3g} particle-steps/s")
     print(f"results in {out}/{name}/")
 
 
 def _cmd_study(args) -> int:
     from sphlab import study
 
-    if args.scheduler:
-        sweeps = getattr(study.load(args.name), "SWEEPS", {})
-        if args.preset not in sweeps:
-            print(f"sphlab study: {args.name!r} preset {args.preset!r} defines no sweep; --scheduler runs sweeps "
-                  "(use 'sphlab sweep NAME --axis KEY=V1,V2 --scheduler ADDRESS')", file=sys.stderr)
-            return 2
-        return _run_sweep(args.name, args.preset, sweeps[args.preset], _overrides(args.set), args)
+    sweeps = getattr(study.load(args.name), "SWEEPS", {})
+    if args.scheduler and args.preset not in sweeps:
+        print(f"sphlab study: {args.name!r} preset {args.preset!r} defines no sweep; --scheduler runs sweeps "
+              "(use 'sphlab sweep NAME --axis KEY=V1,V2 --scheduler ADDRESS')", file=sys.stderr)
+        return 2
     results = study.run_study(args.name, args.preset, args.out, threads=args.threads,
-                              overrides=_overrides(args.set), progress=not args.no_progress, force=args.force)
+                              overrides=_overrides(args.set), progress=not args.no_progress, force=args.force,
+                              scheduler=args.scheduler)
     _print_comparison(results["comparison"], args.out, args.name)
     return 0
 

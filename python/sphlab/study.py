@@ -84,9 +84,17 @@ def load_references(study: ModuleType, name: str) -> dict[str, xr.Dataset]:
 
 def run_study(name: str, preset: str = "quick", out: str | Path = "results", threads: int | None = None,
               overrides: dict[str, Any] | None = None, progress: bool = True, force: bool = False,
-              make_figures: bool = True) -> dict[str, xr.Dataset]:
-    """build -> run -> analyse -> compare -> figures; returns raw, derived and comparison."""
+              make_figures: bool = True, scheduler: str | None = None) -> dict[str, xr.Dataset]:
+    """build -> run -> analyse -> compare -> figures; returns raw, derived and comparison.
+
+    A preset listed in the study's ``SWEEPS`` runs as a dask sweep over those axes instead
+    (:func:`run_grid`), on ``scheduler`` if given.
+    """
     study = load(name)
+    axes = getattr(study, "SWEEPS", {}).get(preset)
+    if axes:
+        return run_grid(name, preset, out, axes, overrides, scheduler=scheduler, threads=threads,
+                        progress=progress, force=force, make_figures=make_figures)
     params = parameters(study, preset, overrides, force)
     scene = study.build(params)
     scene.parameters = {**params, **scene.parameters}
@@ -110,10 +118,36 @@ def run_study(name: str, preset: str = "quick", out: str | Path = "results", thr
     return {"raw": raw, "derived": derived, "comparison": comparison}
 
 
+def run_grid(name: str, preset: str, out: str | Path, axes: dict[str, list], overrides: dict[str, Any] | None = None,
+             scheduler: str | None = None, threads: int | None = None, progress: bool = True, force: bool = False,
+             make_figures: bool = True) -> dict[str, xr.Dataset]:
+    """Run the study over ``axes`` as one sweep, then its grid-level ``analyse_sweep`` ->
+    ``compare_sweep`` -> ``figures_sweep``; the merged sweep is the "raw" result."""
+    from sphlab.sweep import Sweep, run_sweep
+
+    study = load(name)
+    merged = run_sweep(Sweep(name, preset, axes, dict(overrides or {})), out=out, scheduler=scheduler,
+                       threads_per_case=threads, progress=progress, force=force)
+    outdir = Path(out) / name
+    derived = study.analyse_sweep(merged)
+    derived.attrs.update(preset=preset, result_kind="sweep", wall_time_s=merged.attrs.get("wall_time_s", 0.0),
+                         cases=merged.attrs.get("cases", 0))
+    io.write_dataset(derived, outdir / "derived.nc")
+    comparison = study.compare_sweep(derived, load_references(study, name))
+    comparison.attrs.update(study=name, preset=preset, result_kind="sweep",
+                            wall_time_s=merged.attrs.get("wall_time_s", 0.0), cases=merged.attrs.get("cases", 0))
+    io.write_dataset(comparison, outdir / "comparison.nc")
+    if make_figures:
+        study.figures_sweep(derived, comparison, outdir)
+    return {"raw": merged, "derived": derived, "comparison": comparison}
+
+
 def redraw(name: str, source: str | Path) -> list[Path]:
     """Redraw a study's figures from saved results, without rerunning."""
     study = load(name)
     outdir = Path(source) / name
     derived = io.read_dataset(outdir / "derived.nc")
     comparison = io.read_dataset(outdir / "comparison.nc")
+    if derived.attrs.get("result_kind") == "sweep":
+        return study.figures_sweep(derived, comparison, outdir)
     return study.figures(derived, comparison, outdir)
