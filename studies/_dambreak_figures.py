@@ -5,26 +5,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import xarray as xr
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
+from sphlab.plotting import plt
+from sphlab.plotting import save as _save
 
 MARKERS = {"koshizuka_oka_1996_experiment": ("o", "Koshizuka & Oka 1996, experiment"),
            "koshizuka_oka_1996_mps": ("x", "Koshizuka & Oka 1996, MPS"),
            "martin_moyce_1952_a2.25in": ("s", "Martin & Moyce 1952, a = 2.25 in"),
            "martin_moyce_1952_a1.125in": ("^", "Martin & Moyce 1952, a = 1.125 in")}
-
-
-def _save(fig, outdir: Path, stem: str) -> list[Path]:
-    outdir.mkdir(parents=True, exist_ok=True)
-    paths = [outdir / f"{stem}.png", outdir / f"{stem}.pdf"]
-    for p in paths:
-        fig.savefig(p, dpi=150, bbox_inches="tight")
-    plt.close(fig)
-    return paths
 
 
 def draw(derived: xr.Dataset, comparison: xr.Dataset, outdir: Path, references: dict[str, xr.Dataset]) -> list[Path]:

@@ -38,9 +38,9 @@ PRESETS: dict[str, dict[str, Any]] = {
     # A coarse plate (B/dx = 16) in a 3B box for two and a half periods: seconds, for the tests.
     "smoke": {"beta": 244.0, "KC": 2 * PI / 5, "width_resolution": 16, "domain_widths": 3.0, "cycles": 2.5,
               "fit_cycles": [2, 2]},
-    # Relaxed resolution rule: B/dx = 30 (the paper asks N_f/A >= 10, i.e. B/dx = 10 * 2 pi / KC, 52 at
+    # Relaxed resolution rule: B/dx = 20 (the paper asks N_f/A >= 10, i.e. B/dx = 10 * 2 pi / KC, 52 at
     # KC = 6 pi/5 and 500 at KC = pi/25) and a 5B box for every KC (the paper uses 5B-20B).
-    "quick": {"beta": 244.0, "KC": 3 * PI / 5, "width_resolution": 30, "domain_widths": 5.0, "cycles": 4.0,
+    "quick": {"beta": 244.0, "KC": 3 * PI / 5, "width_resolution": 20, "domain_widths": 5.0, "cycles": 4.0,
               "fit_cycles": [3, 4]},
     "paper": {"beta": 976.0, "KC": PI / 10, "width_resolution": 200, "domain_widths": 5.0, "cycles": 4.0,
               "fit_cycles": [3, 4],
@@ -165,10 +165,7 @@ def compare(derived: xr.Dataset, reference: dict[str, xr.Dataset]) -> xr.Dataset
 
 
 def figures(derived: xr.Dataset, comparison: xr.Dataset, outdir: Path) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from sphlab.plotting import plt, save
 
     p = json.loads(derived.attrs["parameters_json"])
     fig, ax = plt.subplots(figsize=(6, 3.5))
@@ -181,13 +178,7 @@ def figures(derived: xr.Dataset, comparison: xr.Dataset, outdir: Path) -> list[P
     ax.set_ylabel("F (N/m)")
     ax.set_title(f"beta = {p['beta']:g}, KC = {p['KC']:.3f}")
     ax.legend(fontsize=8)
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    paths = [outdir / "force_history.png", outdir / "force_history.pdf"]
-    for path in paths:
-        fig.savefig(path, dpi=150, bbox_inches="tight")
-    plt.close(fig)
-    return paths
+    return save(fig, outdir, "force_history")
 
 
 # --------------------------------------------------------------------------------------------
@@ -248,12 +239,8 @@ def compare_sweep(derived: xr.Dataset, reference: dict[str, xr.Dataset]) -> xr.D
 
 def figures_sweep(derived: xr.Dataset, comparison: xr.Dataset, outdir: Path) -> list[Path]:
     """Re and Im Delta against KC per beta (as Fig. 4.10), with the fitted Eq. 4.10 and Eq. 4.11."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from sphlab import sader
+    from sphlab.plotting import plt, save
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     kc_fine = np.linspace(0.05, 4.0, 100)
@@ -274,10 +261,4 @@ def figures_sweep(derived: xr.Dataset, comparison: xr.Dataset, outdir: Path) -> 
     for ax in axes:
         ax.set_xlabel("KC")
     axes[0].legend(fontsize=8)
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    paths = [outdir / "delta_vs_kc.png", outdir / "delta_vs_kc.pdf"]
-    for path in paths:
-        fig.savefig(path, dpi=150, bbox_inches="tight")
-    plt.close(fig)
-    return paths
+    return save(fig, outdir, "delta_vs_kc")

@@ -59,10 +59,7 @@ def accuracy(name: str, out: str | Path = "results", scheduler: str | None = Non
 
 def figure(summary: xr.Dataset, outdir: Path) -> list[Path]:
     """Error against wall time, one point per resolution."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from sphlab.plotting import plt, save
 
     axis = next(d for d in summary.dims if d != "quantity")
     fig, ax = plt.subplots(figsize=(5, 3.6))
@@ -72,11 +69,7 @@ def figure(summary: xr.Dataset, outdir: Path) -> list[Path]:
     ax.set_xlabel("wall time (s)")
     ax.set_ylabel(summary.attrs["error_metric"])
     ax.set_title(f"{summary.attrs['study']}: error against run time")
-    paths = [outdir / "accuracy.png", outdir / "accuracy.pdf"]
-    for p in paths:
-        fig.savefig(p, dpi=150, bbox_inches="tight")
-    plt.close(fig)
-    return paths
+    return save(fig, outdir, "accuracy")
 
 
 def main(argv: list[str] | None = None) -> int:
