@@ -54,3 +54,18 @@ def test_elevation_probe_finds_the_free_surface(hydrostatic_result):
     eta = ds["surface_elevation"].where(ds["surface_time"] > 1.0, drop=True).mean("surface_time").values
     # The surface lies within half a particle spacing (0.01 m) of H.
     assert np.all(np.abs(eta - H) < 0.01), eta
+
+
+def test_verlet_still_tank_stays_stable():
+    """Verlet's leapfrog density update with density diffusion was unstable with an Euler step
+    only every 40 steps (blow-up at t = 0.1 s); the default interval of 10 keeps it still."""
+    from dataclasses import replace
+
+    from conftest import hydrostatic_tank
+
+    from sphlab.run import run
+
+    scene = hydrostatic_tank(end_time=0.4)
+    scene.physics = replace(scene.physics, integrator="verlet")
+    ds = run(scene, progress=False)
+    assert float(ds["max_density_deviation"].max()) < 0.02

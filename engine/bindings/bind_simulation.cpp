@@ -43,6 +43,21 @@ void bind_simulation_dim(py::module_& m, const std::string& suffix) {
         .def_property_readonly("step", &S::step_count)
         .def_property_readonly("last_dt", &S::last_dt)
         .def("refresh_pressure", &S::refresh_pressure)
+        .def("clock", [](const S& s) {
+            const auto c = s.clock();
+            py::dict d;
+            d["time"] = c.time; d["last_dt"] = c.last_dt; d["step"] = c.step; d["verlet_counter"] = c.verlet_counter;
+            d["next_sample_times"] = c.next_sample_times;
+            return d;
+        }, "Clock, integrator counter and next sample times, for checkpoints.")
+        .def("restore_clock", [](S& s, Real time, Real last_dt, std::int64_t step, std::int64_t verlet_counter,
+                                 std::vector<Real> next_sample_times) {
+            typename S::Clock c;
+            c.time = time; c.last_dt = last_dt; c.step = step; c.verlet_counter = verlet_counter;
+            c.next_sample_times = std::move(next_sample_times);
+            s.restore_clock(c);
+        }, py::arg("time"), py::arg("last_dt"), py::arg("step"), py::arg("verlet_counter"), py::arg("next_sample_times"),
+           "Restore a checkpoint's clock after writing its particle arrays into fields().")
         .def("fields", [](py::object self) {
             S& s = self.cast<S&>();
             auto& p = s.particles();
@@ -57,6 +72,10 @@ void bind_simulation_dim(py::module_& m, const std::string& suffix) {
             d["kind"] = view(p.kind, self);
             d["body_id"] = view(p.body_id, self);
             d["particle_id"] = view(p.id, self);
+            // Engine state that checkpoints need besides the fields above.
+            d["reference_position"] = view<Dim>(p.reference_position, self);
+            d["velocity_previous"] = view<Dim>(p.velocity_previous, self);
+            d["density_previous"] = view(p.density_previous, self);
             return d;
         }, "Zero-copy views of the particle arrays in storage order (sorted by cell; use particle_id). "
            "Views are invalidated by the next advance(): call fields() again.")

@@ -110,6 +110,38 @@ void Simulation<Dim>::refresh_pressure() {
 }
 
 template <int Dim>
+typename Simulation<Dim>::Clock Simulation<Dim>::clock() const {
+    Clock c;
+    c.time = time_;
+    c.last_dt = last_dt_;
+    c.step = step_;
+    c.verlet_counter = verlet_counter_;
+    c.next_sample_times.push_back(diagnostic_series_.next_time);
+    for (const auto& g : point_probes_) c.next_sample_times.push_back(g.next_time);
+    for (const auto& g : elevation_probes_) c.next_sample_times.push_back(g.next_time);
+    for (const auto& g : layer_forces_) c.next_sample_times.push_back(g.next_time);
+    return c;
+}
+
+template <int Dim>
+void Simulation<Dim>::restore_clock(const Clock& c) {
+    const std::size_t expected = 1 + point_probes_.size() + elevation_probes_.size() + layer_forces_.size();
+    require(c.next_sample_times.size() == expected, "next_sample_times",
+            "the checkpoint was written for a scene with different probes");
+    time_ = c.time;
+    last_dt_ = c.last_dt;
+    step_ = c.step;
+    verlet_counter_ = c.verlet_counter;
+    std::size_t k = 0;
+    diagnostic_series_.next_time = c.next_sample_times[k++];
+    for (auto& g : point_probes_) g.next_time = c.next_sample_times[k++];
+    for (auto& g : elevation_probes_) g.next_time = c.next_sample_times[k++];
+    for (auto& g : layer_forces_) g.next_time = c.next_sample_times[k++];
+    refresh_pressure();
+    sort_particles();
+}
+
+template <int Dim>
 void Simulation<Dim>::add_point_probes(PointProbeGroup<Dim> group) {
     require(group.interval > 0.0, "interval", "probe sampling interval must be positive");
     group.next_time = time_;

@@ -54,8 +54,24 @@ def _cmd_study(args) -> int:
         return 2
     results = study.run_study(args.name, args.preset, args.out, threads=args.threads,
                               overrides=_overrides(args.set), progress=not args.no_progress, force=args.force,
-                              scheduler=args.scheduler)
+                              scheduler=args.scheduler, checkpoint_every=args.checkpoint_every)
     _print_comparison(results["comparison"], args.out, args.name)
+    return 0
+
+
+def _cmd_resume(args) -> int:
+    from pathlib import Path
+
+    from sphlab import study
+    from sphlab.checkpoint import CheckpointError
+
+    try:
+        results = study.resume(args.directory, progress=not args.no_progress)
+    except (FileNotFoundError, CheckpointError) as err:
+        print(f"sphlab resume: {err}", file=sys.stderr)
+        return 2
+    directory = Path(args.directory)
+    _print_comparison(results["comparison"], str(directory.parent), directory.name)
     return 0
 
 
@@ -130,6 +146,8 @@ def _run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a preset parameter (JSON value)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="an existing dask scheduler")
+    p.add_argument("--checkpoint-every", type=float, default=None, metavar="T",
+                   help="write OUT/NAME/checkpoint.nc every T simulated seconds (resume with 'sphlab resume')")
     p.add_argument("--force", action="store_true", help="run a preset marked too large for this machine")
     p.add_argument("--no-progress", action="store_true")
 
@@ -138,6 +156,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="sphlab", description="SPH validation workbench")
     sub = parser.add_subparsers(dest="command", required=True)
     _run_options(sub.add_parser("study", help="run a study: build, run, analyse, compare, figures"))
+    p_res = sub.add_parser("resume", help="continue a study from DIR/checkpoint.nc (see study --checkpoint-every)")
+    p_res.add_argument("directory", help="the study's result folder, e.g. results/dambreak")
+    p_res.add_argument("--no-progress", action="store_true")
     p_sweep = sub.add_parser("sweep", help="run a study over parameter axes on dask (cached per case)")
     _run_options(p_sweep)
     p_sweep.add_argument("--axis", action="append", default=[], required=True, metavar="KEY=V1,V2,...")
@@ -157,7 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command == "regress" and args.update and not (args.why or "").strip():
         p_reg.error("--update needs --why \"reason\"")
-    handlers = {"study": _cmd_study, "sweep": _cmd_sweep, "list": _cmd_list, "figures": _cmd_figures,
+    handlers = {"study": _cmd_study, "resume": _cmd_resume, "sweep": _cmd_sweep, "list": _cmd_list, "figures": _cmd_figures,
                 "regress": _cmd_regress, "report": _cmd_report}
     return handlers[args.command](args)
 

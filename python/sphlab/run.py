@@ -8,6 +8,7 @@ showing simulated time, steps/s and the ETA.
 from __future__ import annotations
 
 import time as wallclock
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -50,6 +51,40 @@ class _Recorder:
             self.probes.setdefault(group["name"], []).append(group)
         self.bodies.append(sim.take_body_forces())
         self.diagnostics.append(sim.take_diagnostics())
+
+    def state(self) -> dict[str, np.ndarray]:
+        """Everything recorded so far as flat arrays (for checkpoints)."""
+        out: dict[str, np.ndarray] = {}
+        for name, chunks in self.probes.items():
+            out[f"probe__{name}__time"] = self._cat(chunks, "time")
+            out[f"probe__{name}__values"] = self._cat(chunks, "values")
+        for key in ("time", "force", "moment", "position"):
+            if self.bodies:
+                out[f"body__{key}"] = self._cat(self.bodies, key)
+        for key in (self.diagnostics[0] if self.diagnostics else {}):
+            out[f"diag__{key}"] = self._cat(self.diagnostics, key)
+        if self.snapshots:
+            out["snap__time"] = np.array([t for t, _ in self.snapshots])
+            for key in self.snapshots[0][1]:
+                out[f"snap__{key}"] = np.stack([s[key] for _, s in self.snapshots])
+        return out
+
+    def load_state(self, rec: dict[str, np.ndarray]) -> None:
+        """Inverse of :meth:`state`."""
+        for key, value in rec.items():
+            kind, _, rest = key.partition("__")
+            if kind == "probe":
+                name, _, part = rest.rpartition("__")
+                chunk = self.probes.setdefault(name, [{"name": name}])[0]
+                chunk[part] = value
+            elif kind in ("body", "diag"):
+                chunks = self.bodies if kind == "body" else self.diagnostics
+                if not chunks:
+                    chunks.append({})
+                chunks[0][rest] = value
+        if "snap__time" in rec:
+            keys = [k[len("snap__"):] for k in rec if k.startswith("snap__") and k != "snap__time"]
+            self.snapshots = [(float(t), {k: rec[f"snap__{k}"][i] for k in keys}) for i, t in enumerate(rec["snap__time"])]
 
     @staticmethod
     def _cat(chunks: list[dict], key: str) -> np.ndarray:
@@ -140,25 +175,42 @@ class _Recorder:
         return ds
 
 
-def run(scene: Scene, threads: int | None = None, progress: bool = True) -> xr.Dataset:
+def run(scene: Scene, threads: int | None = None, progress: bool = True, checkpoint_every: float | None = None,
+        checkpoint_path: str | Path | None = None, resume_from: str | Path | None = None,
+        checkpoint_meta: dict | None = None) -> xr.Dataset:
     """Run ``scene`` to its end time and return the results Dataset.
+
+    The engine advances in chunks ending on a fixed grid of times (end_time / 200 apart, plus the
+    snapshot times), so checkpointing never changes the trajectory. With ``checkpoint_every``
+    (simulated seconds) the full state is written atomically to ``checkpoint_path`` at the first
+    chunk end past each interval; ``resume_from`` continues from such a file, bitwise-identically
+    for the same thread count.
 
     On a blow-up, raises :class:`~sphlab.errors.BlowUpError` whose ``partial`` attribute holds the
     Dataset of everything recorded up to the last good state.
     """
+    from sphlab import checkpoint as ckpt
+
     handle = build_simulation(scene, threads)
     sim = handle.simulation
     rec = _Recorder(handle)
     end = float(scene.end_time)
-    targets = sorted({float(t) for t in scene.output.snapshot_times} | {end})
-    chunk = end / 200
-    start = wallclock.perf_counter()
-    bar = tqdm(total=end, disable=not progress, unit="s", desc=scene.name,
+    wall_before = 0.0
+    if resume_from is not None:
+        state = ckpt.load(resume_from)
+        ckpt.restore(sim, state)
+        rec.load_state(state.recorded)
+        wall_before = float(state.meta.get("wall_time_s", 0.0))
+    grid = {end * k / 200 for k in range(1, 201)} | {float(t) for t in scene.output.snapshot_times}
+    targets = sorted(t for t in grid if t > sim.time * (1 + 1e-12) or (t == 0.0 and sim.time == 0.0))
+    next_checkpoint = (sim.time + checkpoint_every) if checkpoint_every else float("inf")
+    start = wallclock.perf_counter() - wall_before
+    bar = tqdm(total=end, initial=sim.time, disable=not progress, unit="s", desc=scene.name,
                bar_format="{desc}: {percentage:3.0f}%|{bar}| t={n:.4g}/{total:.4g} s [{elapsed}<{remaining}{postfix}]")
     try:
         for target in targets:
-            while sim.time < target * (1 - 1e-12):
-                sim.advance(min(target, sim.time + chunk))
+            if sim.time < target * (1 - 1e-12):
+                sim.advance(target)
                 rec.collect()
                 elapsed = wallclock.perf_counter() - start
                 bar.set_postfix_str(f"{sim.step / max(elapsed, 1e-9):.0f} steps/s, dt={sim.last_dt:.2e} s",
@@ -166,6 +218,10 @@ def run(scene: Scene, threads: int | None = None, progress: bool = True) -> xr.D
                 bar.update(sim.time - bar.n)
             if target in scene.output.snapshot_times:
                 rec.snapshots.append((float(sim.time), snapshot(handle)))
+            if sim.time >= next_checkpoint * (1 - 1e-12) and sim.time < end * (1 - 1e-12):
+                meta = {**(checkpoint_meta or {}), "wall_time_s": wallclock.perf_counter() - start}
+                ckpt.save(checkpoint_path, sim.fields(), sim.clock(), rec.state(), meta)
+                next_checkpoint += checkpoint_every
     except BlowUpError as err:
         rec.collect()
         err.partial = rec.dataset(wallclock.perf_counter() - start)

@@ -155,7 +155,9 @@ class Physics:
     shifting: Shifting | None = None
     kernel: Literal["wendland", "cubic_spline"] = "wendland"
     integrator: Literal["symplectic", "verlet"] = "symplectic"
-    verlet_correction_interval: int = 40
+    # Euler step every N Verlet steps. DualSPHysics uses 40, but with density diffusion the leapfrog
+    # density update is unstable at 40 (a still tank blew up at t = 0.1 s, CFL 0.2); 10 stays stable.
+    verlet_correction_interval: int = 10
     courant: float = 0.2
     dt_min: float = 1e-8
     max_density_deviation: float = 0.3

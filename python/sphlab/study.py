@@ -84,7 +84,8 @@ def load_references(study: ModuleType, name: str) -> dict[str, xr.Dataset]:
 
 def run_study(name: str, preset: str = "quick", out: str | Path = "results", threads: int | None = None,
               overrides: dict[str, Any] | None = None, progress: bool = True, force: bool = False,
-              make_figures: bool = True, scheduler: str | None = None) -> dict[str, xr.Dataset]:
+              make_figures: bool = True, scheduler: str | None = None, checkpoint_every: float | None = None,
+              resume_from: str | Path | None = None) -> dict[str, xr.Dataset]:
     """build -> run -> analyse -> compare -> figures; returns raw, derived and comparison.
 
     A preset listed in the study's ``SWEEPS`` runs as a dask sweep over those axes instead
@@ -98,8 +99,10 @@ def run_study(name: str, preset: str = "quick", out: str | Path = "results", thr
     params = parameters(study, preset, overrides, force)
     scene = study.build(params)
     scene.parameters = {**params, **scene.parameters}
-    raw = run(scene, threads=threads, progress=progress)
     outdir = Path(out) / name
+    meta = {"study": name, "preset": preset, "overrides": dict(overrides or {}), "threads": threads, "force": force}
+    raw = run(scene, threads=threads, progress=progress, checkpoint_every=checkpoint_every,
+              checkpoint_path=outdir / "checkpoint.nc", resume_from=resume_from, checkpoint_meta=meta)
     io.write_dataset(raw, outdir / "raw.nc")
     if "snapshot_time" in raw.coords:
         io.export_snapshots_vtk(raw, outdir / "vtk")  # open vtk/particles.vtk.series in ParaView
@@ -116,6 +119,18 @@ def run_study(name: str, preset: str = "quick", out: str | Path = "results", thr
     if make_figures:
         study.figures(derived, comparison, outdir)
     return {"raw": raw, "derived": derived, "comparison": comparison}
+
+
+def resume(directory: str | Path, progress: bool = True) -> dict[str, xr.Dataset]:
+    """Continue the study whose checkpoint is ``directory/checkpoint.nc`` (written by
+    ``run_study(..., checkpoint_every=T)``) and finish it as the uninterrupted run would."""
+    from sphlab import checkpoint
+
+    path = Path(directory) / "checkpoint.nc"
+    meta = checkpoint.load(path).meta
+    return run_study(meta["study"], meta["preset"], Path(directory).parent, threads=meta.get("threads"),
+                     overrides=meta.get("overrides"), progress=progress, force=bool(meta.get("force")),
+                     resume_from=path)
 
 
 def run_grid(name: str, preset: str, out: str | Path, axes: dict[str, list], overrides: dict[str, Any] | None = None,

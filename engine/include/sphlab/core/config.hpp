@@ -45,7 +45,7 @@ struct SimConfig {
 
     // Time integration (Eq. 2.32-2.40).
     IntegratorType integrator = IntegratorType::symplectic;
-    int verlet_correction_interval = 40;
+    int verlet_correction_interval = 10;  // see Physics.verlet_correction_interval
     Real courant = 0.2;   // xi in Eq. 2.40
     Real dt_min = 1e-9;   // a step below this stops the run
     Real dt_max = 1e30;

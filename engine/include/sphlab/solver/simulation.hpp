@@ -87,10 +87,22 @@ public:
     // Re-evaluates pressure from density (after density was edited from Python).
     void refresh_pressure();
 
+    // Checkpoint support: the clock, the integrator counter and every sampler's next sample
+    // time (in the order diagnostics, point probes, elevation probes, layer forces). With the
+    // particle arrays (set through fields()) this is the whole state a run continues from.
+    struct Clock {
+        Real time = 0.0, last_dt = 0.0;
+        std::int64_t step = 0, verlet_counter = 0;
+        std::vector<Real> next_sample_times;
+    };
+    Clock clock() const;
+    // Restores the clock; reference_position and the Verlet memory must already hold the saved
+    // values. Re-sorts by cell so the next step sees exactly the state an uninterrupted run would.
+    void restore_clock(const Clock& c);
+
 private:
     void sort_particles();
     void interact();
-    void step();
     void symplectic_step(Real dt);
     void verlet_step(Real dt);
     void move_bodies(Real t);
