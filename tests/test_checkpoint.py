@@ -100,3 +100,37 @@ def test_cli_checkpoint_and_resume(tmp_path, capsys):
     again = io.read_dataset(out / "dambreak" / "comparison.nc")
     np.testing.assert_array_equal(first["ours"].values, again["ours"].values)
     assert main(["resume", str(tmp_path / "nowhere")]) == 2
+
+
+def test_sigkill_mid_write_leaves_last_checkpoint_readable(tmp_path):
+    """A writer process killed with SIGKILL while rewriting a (large) checkpoint in a loop never
+    leaves a half-written file in place of the last complete one."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    path = tmp_path / "loop.nc"
+    script = f"""
+import numpy as np
+from sphlab import checkpoint
+n = 400_000
+fields = {{k: np.zeros((n, 2)) if k in ("position", "velocity", "reference_position", "velocity_previous")
+          else np.zeros(n) for k in checkpoint.STATE_FIELDS}}
+k = 0
+while True:
+    k += 1
+    checkpoint.save({str(path)!r}, fields, {{"time": float(k), "last_dt": 0.0, "step": k, "verlet_counter": 0,
+                    "next_sample_times": []}}, {{}}, {{}})
+    print(k, flush=True)
+"""
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "1"  # one complete checkpoint exists
+        time.sleep(0.3)                              # now it is somewhere inside a rewrite
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    state = checkpoint.load(path)
+    assert state.clock["step"] >= 1 and state.fields["position"].shape == (400_000, 2)
