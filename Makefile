@@ -8,7 +8,7 @@ SOURCES := $(shell find engine python studies reference_data -type f -not -name 
 PRESET ?= quick
 OUT ?= results
 
-.PHONY: install test study-% bench-engine bench-accuracy figures report clean
+.PHONY: install test study-% bench bench-engine bench-scaling bench-peers bench-accuracy stress figures report sanitize clean
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -34,6 +34,29 @@ bench-accuracy: $(STAMP)
 bench-engine: $(STAMP)
 	$(PY) -m sphlab.bench --out $(OUT)
 
+# Cost per particle-step against N and threads, and the wait-policy check on a loaded machine.
+bench-scaling: $(STAMP)
+	$(PY) -m sphlab.bench_scaling --out $(OUT)
+
+# PySPH lives in its own environment, never a dependency of sphlab (its .gitignore keeps it out of git).
+PEER_VENV := .venv-peers
+$(PEER_VENV)/.pysph-installed:
+	$(PYTHON) -m venv $(PEER_VENV)
+	echo '*' > $(PEER_VENV)/.gitignore
+	$(PEER_VENV)/bin/pip install -q "pysph==1.0b2" matplotlib setuptools
+	touch $@
+
+# sphlab against PySPH on its dam-break and Taylor-Green examples ($(OUT)/bench_peers.{nc,md}).
+bench-peers: $(STAMP) $(PEER_VENV)/.pysph-installed
+	$(PY) -m sphlab.bench_peers --out $(OUT) --peer-venv $(PEER_VENV)
+
+bench: bench-engine bench-scaling bench-peers
+
+# Stability suite: Courant sweeps, long runs, tension, high Re / impact, parameter extremes
+# ($(OUT)/stress/stress.nc and summary.md).
+stress: $(STAMP)
+	$(PY) -m sphlab.stress --out $(OUT)/stress
+
 # Redraw every study's figures from the results saved in $(OUT) (studies not run yet are skipped).
 figures: $(STAMP)
 	@for s in $$($(VENV)/bin/sphlab list | cut -d: -f1); do \
@@ -43,6 +66,12 @@ figures: $(STAMP)
 # $(OUT)/report.md and $(OUT)/report.html: comparison tables, run facts and figures of every saved study.
 report: $(STAMP)
 	$(VENV)/bin/sphlab report --from $(OUT) --out $(OUT)
+
+# ASan + UBSan build of the engine in build/sanitize and .venv-sanitize (the normal build is left
+# alone), then the engine tests and the dambreak and lamina smoke studies under the sanitizers.
+# Not part of CI (about 6 min on 2 cores); any sanitizer report fails it. See tools/sanitize.sh.
+sanitize:
+	PYTHON=$(PYTHON) bash tools/sanitize.sh
 
 clean:
 	rm -rf build $(VENV) results
