@@ -42,8 +42,8 @@ NAN, INF = float("nan"), float("inf")
 MIN_STEPS = 10      # advance to a time that needs at least this many steps ...
 MAX_STEPS = 400     # ... and call it a hang if it takes more than this
 # The state a run continues from. "acceleration" is the derivative of the last evaluated step, so
-# it is checked only after a finished run: before the first step it is not initialised (see
-# check_finite_state) and after a blow-up it holds the failing step's values.
+# it is checked only after a finished run: before the first step the engine leaves it
+# uninitialised (reported) and after a blow-up it holds the failing step's values.
 STATE = ("position", "velocity", "density", "pressure")
 
 COMMON = dict(deadline=None, derandomize=True, database=None, print_blob=True,
@@ -75,7 +75,7 @@ class Spec:
     fluid_shift: tuple[float, ...] | None = None   # in units of dx
     fluid_nan: bool = False
     velocity_override: object = None
-    domain_override: tuple | None = None
+    domain_override: tuple | None = None            # ("face" | "inverted" | "dimension" | "periodic",)
 
 
 def build_scene(spec: Spec) -> Scene:
@@ -110,8 +110,7 @@ def build_scene(spec: Spec) -> Scene:
         velocity = np.tile(spec.velocity, (len(fluid), 1)) * np.linspace(0.5, 1.5, len(fluid))[:, None]
     else:
         velocity = spec.velocity
-    domain = (Domain(*spec.domain_override) if spec.domain_override is not None
-              else Domain(tuple(lower), tuple(upper), spec.periodic))
+    domain = Domain(tuple(lower), tuple(upper), spec.periodic)  # materialise() applies domain_override
     physics = Physics(gravity=spec.gravity, **{**spec.physics, **spec.physics_edits})
     fields = dict(name="property", particle_spacing=dx, domain=domain, physics=physics, end_time=1.0,
                   fluids=[Fluid(fluid, velocity=velocity)], walls=[Wall(w) for w in walls],
@@ -173,7 +172,7 @@ def specs(draw) -> Spec:
 # Mutations: each edits a Spec and says whether the scene is then certainly invalid
 
 
-# Each entry: kind -> (target, strategy of values or None, must_fail). Two mutations of one scene
+# Each entry: kind -> (target, values to draw from or None, must_fail). Two mutations of one scene
 # never share a target, so a later valid edit cannot undo an earlier invalid one.
 MUTATIONS = {
     "dx": ("particle_spacing", (0.0, -0.01, NAN, INF, -INF), True),

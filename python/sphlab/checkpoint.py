@@ -65,8 +65,12 @@ def load(path: str | Path) -> Checkpoint:
         clock = json.loads(ds.attrs["clock_json"])
         meta = json.loads(ds.attrs["meta_json"])
         fields = {k: ds[f"field__{k}"].values for k in STATE_FIELDS}
-    except (KeyError, json.JSONDecodeError) as err:
-        raise CheckpointError(f"checkpoint {str(path)!r} is incomplete: {err}") from err
+        if not isinstance(clock, dict) or not isinstance(meta, dict):
+            raise TypeError("clock_json and meta_json must hold JSON objects")
+        for key in ("time", "last_dt", "step", "verlet_counter", "next_sample_times"):
+            clock[key]  # noqa: B018 - presence check
+    except (KeyError, TypeError, json.JSONDecodeError) as err:
+        raise CheckpointError(f"checkpoint {str(path)!r} is incomplete or malformed: {err!r}") from err
     recorded = {k[len("rec__"):]: ds[k].values for k in ds.data_vars if k.startswith("rec__")}
     return Checkpoint(fields, clock, recorded, meta)
 

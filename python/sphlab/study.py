@@ -128,6 +128,9 @@ def resume(directory: str | Path, progress: bool = True) -> dict[str, xr.Dataset
 
     path = Path(directory) / "checkpoint.nc"
     meta = checkpoint.load(path).meta
+    if not isinstance(meta.get("study"), str) or not isinstance(meta.get("preset"), str):
+        raise checkpoint.CheckpointError(f"checkpoint {str(path)!r} does not name its study and preset; "
+                                         "it was not written by run_study")
     return run_study(meta["study"], meta["preset"], Path(directory).parent, threads=meta.get("threads"),
                      overrides=meta.get("overrides"), progress=progress, force=bool(meta.get("force")),
                      resume_from=path)
@@ -163,6 +166,10 @@ def redraw(name: str, source: str | Path) -> list[Path]:
     outdir = Path(source) / name
     derived = io.read_dataset(outdir / "derived.nc")
     comparison = io.read_dataset(outdir / "comparison.nc")
-    if derived.attrs.get("result_kind") == "sweep":
-        return study.figures_sweep(derived, comparison, outdir)
-    return study.figures(derived, comparison, outdir)
+    try:
+        if derived.attrs.get("result_kind") == "sweep":
+            return study.figures_sweep(derived, comparison, outdir)
+        return study.figures(derived, comparison, outdir)
+    except (KeyError, ValueError) as err:
+        raise io.ResultFileError(f"{outdir / 'derived.nc'} and comparison.nc are not results of study {name!r} "
+                                 f"(missing or malformed {err}); re-run 'sphlab study {name}'") from err

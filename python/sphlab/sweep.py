@@ -212,9 +212,32 @@ def _cluster(scheduler: str | None, workers: int | None, threads_per_case: int |
         if scheme in ("tcp", "tls"):
             socket.create_connection(parse_host_port(loc), timeout=5).close()
         # Everything is submitted at once, so an adaptive cluster (dask-jobqueue) sees the backlog.
-        return Client(scheduler, timeout="10s"), None, threads_per_case or 1, None
+        return _connect(scheduler), None, threads_per_case or 1, None
     except (OSError, TimeoutError, ValueError) as err:
         raise ConnectionError(f"cannot reach the dask scheduler at {scheduler!r}: {err}") from err
+
+
+def _connect(scheduler: str, timeout: float = 8.0) -> Any:
+    """Client(scheduler), bounded in time: a peer that accepts the connection but never answers
+    would otherwise hang the handshake, and a non-dask service makes dask's frame decoder fail
+    with arbitrary errors (even MemoryError); both become ConnectionError."""
+    from distributed import Client
+
+    result: dict[str, Any] = {}
+
+    def attempt() -> None:
+        try:
+            result["client"] = Client(scheduler, timeout=f"{int(timeout)}s")
+        except BaseException as err:  # noqa: BLE001 - reported below as ConnectionError
+            result["error"] = err
+
+    worker = threading.Thread(target=attempt, daemon=True)
+    worker.start()
+    worker.join(timeout + 2.0)
+    if "client" in result:
+        return result["client"]
+    why = result.get("error", f"no dask handshake within {timeout + 2.0:g} s")
+    raise ConnectionError(f"cannot connect to a dask scheduler at {scheduler!r}: {why!r}")
 
 
 def run_sweep(sweep: Sweep, out: str | Path = "results", scheduler: str | None = None,
