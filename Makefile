@@ -69,7 +69,8 @@ report: $(STAMP)
 
 # ASan + UBSan build of the engine in build/sanitize and .venv-sanitize (the normal build is left
 # alone), then the engine tests and the dambreak and lamina smoke studies under the sanitizers.
-# Not part of CI (about 6 min on 2 cores); any sanitizer report fails it. See tools/sanitize.sh.
+# Not part of CI: ~20 min on 2 shared cores (5 min build, 9 min engine tests, 5 min studies);
+# any sanitizer report fails it. SANITIZE_SKIP_BUILD=1 reuses the build. See tools/sanitize.sh.
 sanitize:
 	PYTHON=$(PYTHON) bash tools/sanitize.sh
 

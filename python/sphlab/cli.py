@@ -87,7 +87,11 @@ def _run_sweep(name: str, preset: str, axes: dict, overrides: dict, args) -> int
 
 
 def _cmd_sweep(args) -> int:
-    return _run_sweep(args.name, args.preset, _axes(args.axis), _overrides(args.set), args)
+    try:
+        return _run_sweep(args.name, args.preset, _axes(args.axis), _overrides(args.set), args)
+    except ConnectionError as err:
+        print(f"sphlab sweep: {err}", file=sys.stderr)
+        return 2
 
 
 def _cmd_list(args) -> int:
@@ -100,8 +104,14 @@ def _cmd_list(args) -> int:
 
 def _cmd_figures(args) -> int:
     from sphlab import study
+    from sphlab.io import ResultFileError
 
-    for path in study.redraw(args.name, args.source):
+    try:
+        paths = study.redraw(args.name, args.source)
+    except (FileNotFoundError, ResultFileError) as err:
+        print(f"sphlab figures: {err}", file=sys.stderr)
+        return 2
+    for path in paths:
         print(path)
     return 0
 

@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include "sphlab/core/types.hpp"
@@ -56,8 +57,13 @@ struct ParticleSet {
         fn(velocity_previous); fn(density_previous);
     }
 
+    // New elements are zero (Eigen's fixed-size vectors would otherwise be left uninitialised).
     void resize(std::size_t n) {
-        for_each_array([n](auto& a) { a.resize(n); });
+        for_each_array([n](auto& a) {
+            using T = typename std::decay_t<decltype(a)>::value_type;
+            if constexpr (std::is_arithmetic_v<T>) a.resize(n, T(0));
+            else a.resize(n, T::Zero());
+        });
     }
 
     // Reorders the persistent arrays so that new index k holds old particle order[k]. Scratch

@@ -1,0 +1,265 @@
+"""Engine scaling benchmark: ``python -m sphlab.bench_scaling --out DIR [--quick]``.
+
+Cost per particle-step against N (2-D dam break 1e4 ... 1e6, 3-D still water 2e4 ... 2e5) and
+against threads (1, 2), with the O(N) check (max/min cost per particle-step within 25 % per
+series); and the shared-machine check: a 2-thread run with the other core kept busy by a
+CPU-burning subprocess, under each OpenMP wait policy, as the slowdown against the same run
+unloaded. Each policy runs in its own subprocess with a controlled environment, because libgomp
+reads it once when it loads and :mod:`sphlab.engine` sets ``GOMP_SPINCOUNT=10000`` if it is unset;
+the policies that need it unset load libgomp before sphlab. The effective values are read back
+from libgomp (``OMP_DISPLAY_ENV``). Writes ``DIR/bench_scaling.nc`` and ``DIR/bench_scaling.png``.
+A benchmark, not a test: the numbers depend on the machine and on its load.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Iterator, Sequence
+
+import numpy as np
+import xarray as xr
+
+from sphlab import bench  # imports sphlab.engine: GOMP_SPINCOUNT is set in this process from here on
+from sphlab.io import write_dataset
+from sphlab.provenance import provenance_attrs
+
+SIZES_2D = (1e4, 3e4, 1e5, 3e5, 1e6)
+SIZES_3D = (2e4, 1e5, 2e5)
+O_N_TOLERANCE = 0.25
+# name -> (environment overrides, load libgomp before sphlab so sphlab's default cannot apply)
+POLICIES: dict[str, tuple[dict[str, str], bool]] = {
+    "package_default": ({}, False),                                    # sphlab sets GOMP_SPINCOUNT=10000
+    "passive": ({"OMP_WAIT_POLICY": "PASSIVE"}, True),                 # libgomp: spin count 0
+    "libgomp_default": ({}, True),                                     # libgomp: spin count 300000
+    "passive_env_only": ({"OMP_WAIT_POLICY": "PASSIVE"}, False),       # as a user sets it with sphlab
+}
+BURN = "while True: pass"
+
+
+def scene_for(name: str, target: float) -> Any:
+    """The benchmark scene closest to ``target`` particles (Verlet, h/dx = 1.3, as sphlab.bench)."""
+    if name == "dambreak_2d":
+        return bench.dambreak_scene(bench.nearest(bench.dambreak_count, target), "verlet")
+    return bench.still_water_scene(bench.nearest(bench.still_water_count, target), "verlet")
+
+
+def scaling_cases(sizes_2d: Sequence[float], sizes_3d: Sequence[float], threads: Sequence[int], quick: bool,
+                  repeats: int) -> list[dict[str, Any]]:
+    """Each scene and size timed at every thread count, repeats interleaved; fastest kept."""
+    records: list[dict[str, Any]] = []
+    for name, sizes in (("dambreak_2d", sizes_2d), ("still_water_3d", sizes_3d)):
+        for target in sizes:
+            scene = scene_for(name, target)
+            steps = bench.default_steps(int(target), quick)
+            best: dict[int, dict[str, Any]] = {}
+            for _ in range(repeats):
+                for t in threads:
+                    rec = bench.time_case(scene, t, steps, max(2, steps // 10))
+                    print(f"  {name}: N={rec['particles']} threads={t} {rec['cost_ns']:.0f} ns/part-step "
+                          f"(load {rec['load_1min']:.2f})", flush=True)
+                    if t not in best or rec["wall_time"] < best[t]["wall_time"]:
+                        best[t] = {**rec, "scene": name}
+            records += best.values()
+    return records
+
+
+def linearity(records: list[dict[str, Any]]) -> dict[str, float]:
+    """max/min cost per particle-step of each (scene, threads) series."""
+    out: dict[str, float] = {}
+    for key in dict.fromkeys((r["scene"], r["threads"]) for r in records):
+        costs = [r["cost_ns"] for r in records if (r["scene"], r["threads"]) == key]
+        out[f"{key[0]}/t{key[1]}"] = max(costs) / min(costs)
+    return out
+
+
+@contextmanager
+def busy_core() -> Iterator[subprocess.Popen]:
+    """A CPU-burning Python subprocess for the duration of the block."""
+    proc = subprocess.Popen([sys.executable, "-c", BURN])
+    try:
+        time.sleep(0.2)  # let it get scheduled
+        yield proc
+    finally:
+        proc.kill()
+        proc.wait()
+
+
+def idle_cpus(interval: float = 0.5) -> float:
+    """CPUs idle over the next ``interval`` seconds (from /proc/stat), machine-wide."""
+    def sample() -> tuple[int, int]:
+        with open("/proc/stat") as fh:
+            v = [int(x) for x in fh.readline().split()[1:]]
+        return v[3] + v[4], sum(v[:8])
+
+    (i0, t0), _, (i1, t1) = sample(), time.sleep(interval), sample()
+    return (os.cpu_count() or 1) * (i1 - i0) / max(1, t1 - t0)
+
+
+def worker(spec: dict[str, Any]) -> None:
+    """Subprocess side of the shared-machine check: time unloaded, then with a busy core; print JSON."""
+    scene = scene_for(spec["scene"], spec["size"])
+    out: dict[str, list[dict[str, Any]]] = {"unloaded": [], "loaded": []}
+    for _ in range(spec["repeats"]):
+        idle = idle_cpus()
+        out["unloaded"].append({**bench.time_case(scene, spec["threads"], spec["steps"], 2), "idle_cpus": idle})
+        with busy_core():
+            idle = idle_cpus()
+            out["loaded"].append({**bench.time_case(scene, spec["threads"], spec["steps"], 2), "idle_cpus": idle})
+    print("RESULT " + json.dumps({k: min(v, key=lambda r: r["wall_time"]) for k, v in out.items()}))
+
+
+def policy_env(name: str) -> dict[str, str]:
+    """This process's environment with the wait-policy variables controlled for ``name``."""
+    env = {k: v for k, v in os.environ.items() if k not in ("GOMP_SPINCOUNT", "OMP_WAIT_POLICY", "OMP_NUM_THREADS")}
+    return {**env, **POLICIES[name][0], "OMP_DISPLAY_ENV": "VERBOSE"}
+
+
+def shared_machine(size: float, steps: int, threads: int, repeats: int) -> list[dict[str, Any]]:
+    """Slowdown with the other core busy, for every policy (each in a fresh subprocess)."""
+    spec = {"scene": "dambreak_2d", "size": size, "steps": steps, "threads": threads, "repeats": repeats}
+    records = []
+    for name, (_, preload) in POLICIES.items():
+        code = ("import ctypes; ctypes.CDLL('libgomp.so.1'); " if preload else "") + \
+            f"from sphlab.bench_scaling import worker; worker({spec!r})"
+        r = subprocess.run([sys.executable, "-c", code], env=policy_env(name), capture_output=True, text=True,
+                           timeout=1800)
+        if r.returncode != 0:
+            raise RuntimeError(f"policy {name}: worker failed:\n{r.stderr[-2000:]}")
+        res = json.loads(r.stdout.split("RESULT ", 1)[1])
+        spin = re.findall(r"GOMP_SPINCOUNT = '(\d+)'", r.stderr)
+        rec = {"policy": name, "effective_spincount": int(spin[0]) if spin else -1,
+               "env": json.dumps(POLICIES[name][0]), "preloaded_libgomp": int(preload),
+               "particles": res["unloaded"]["particles"], "threads": threads, "steps": res["unloaded"]["steps"],
+               "unloaded_wall_time": res["unloaded"]["wall_time"], "loaded_wall_time": res["loaded"]["wall_time"],
+               "load_1min": res["unloaded"]["load_1min"], "idle_cpus_unloaded": res["unloaded"]["idle_cpus"],
+               "idle_cpus_loaded": res["loaded"]["idle_cpus"]}
+        rec["slowdown"] = rec["loaded_wall_time"] / rec["unloaded_wall_time"]
+        print(f"  {name}: spin {rec['effective_spincount']}: unloaded {rec['unloaded_wall_time']:.3f} s "
+              f"({rec['idle_cpus_unloaded']:.2f} CPUs idle before), loaded {rec['loaded_wall_time']:.3f} s, "
+              f"slowdown {rec['slowdown']:.2f}", flush=True)
+        records.append(rec)
+    return records
+
+
+SCALING_VARS = ("particles", "threads", "steps", "wall_time", "particle_steps_per_s", "cost_ns", "load_1min")
+POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OMP_DISPLAY_ENV)"),
+               "preloaded_libgomp": ("1", "1: libgomp loaded before sphlab (its GOMP_SPINCOUNT default did not apply)"),
+               "particles": ("1", "total particles"), "steps": ("1", "timed steps"),
+               "unloaded_wall_time": ("s", "wall time, other core idle"),
+               "loaded_wall_time": ("s", "wall time, other core running a CPU-burning process"),
+               "slowdown": ("1", "loaded / unloaded wall time"), "load_1min": ("1", "1-minute load at the start"),
+               "idle_cpus_unloaded": ("1", "idle CPUs over 0.5 s just before the unloaded run (/proc/stat)"),
+               "idle_cpus_loaded": ("1", "idle CPUs over 0.5 s with the burner running, before the loaded run")}
+
+
+def to_dataset(records: list[dict[str, Any]], policies: list[dict[str, Any]], lin: dict[str, float],
+               attrs: dict[str, Any]) -> xr.Dataset:
+    """Scaling rows on ``case``, policy rows on ``policy``, the O(N) ratios on ``series``."""
+    ds = xr.Dataset(coords={"case": [f"{r['scene']}:N{r['particles']}:t{r['threads']}" for r in records],
+                            "policy": [p["policy"] for p in policies], "series": list(lin)})
+    for key in SCALING_VARS:
+        units, long_name = bench.VARIABLES[key]
+        ds[key] = ("case", np.array([r[key] for r in records]), {"units": units, "long_name": long_name})
+    ds["scene"] = ("case", np.array([r["scene"] for r in records], dtype=object))
+    for key, (units, long_name) in POLICY_VARS.items():
+        ds[f"policy_{key}"] = ("policy", np.array([p[key] for p in policies]), {"units": units, "long_name": long_name})
+    ds["policy_env"] = ("policy", np.array([p["env"] for p in policies], dtype=object))
+    ds["cost_max_over_min"] = ("series", np.array(list(lin.values())), {
+        "units": "1", "long_name": f"max/min ns per particle-step over N (O(N) if <= {1 + O_N_TOLERANCE})"})
+    ds.attrs.update(attrs)
+    return ds
+
+
+def plot(records: list[dict[str, Any]], policies: list[dict[str, Any]], path: Path) -> None:
+    """Cost per particle-step against N; loaded vs unloaded wall time per policy."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.5))
+    for key in dict.fromkeys((r["scene"], r["threads"]) for r in records):
+        rs = sorted((r for r in records if (r["scene"], r["threads"]) == key), key=lambda r: r["particles"])
+        ax.semilogx([r["particles"] for r in rs], [r["cost_ns"] for r in rs], "o-" if key[0][-2] == "2" else "s--",
+                    label=f"{key[0]}, {key[1]} thr")
+    ax.set(xlabel="particles N", ylabel="ns per particle-step", title="Cost per particle-step (Verlet)", ylim=(0, None))
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    x = np.arange(len(policies))
+    bx.bar(x - 0.2, [p["unloaded_wall_time"] for p in policies], 0.4, label="other core idle")
+    bx.bar(x + 0.2, [p["loaded_wall_time"] for p in policies], 0.4, label="other core busy")
+    for xi, pol in zip(x, policies):
+        bx.text(xi + 0.2, pol["loaded_wall_time"], f"x{pol['slowdown']:.1f}", ha="center", va="bottom", fontsize=8)
+    bx.set_xticks(x, [f"{p['policy']}\nspin {p['effective_spincount']}" for p in policies], fontsize=8)
+    bx.set(ylabel="wall time (s)", title=f"2 threads, N = {policies[0]['particles'] if policies else 0}")
+    bx.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def parse_sizes(text: str | None, default: Sequence[float]) -> list[float]:
+    """'1e4,3e4' -> [10000.0, 30000.0]."""
+    return [float(s) for s in text.split(",")] if text else list(default)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry point; returns the exit status."""
+    ap = argparse.ArgumentParser(prog="python -m sphlab.bench_scaling", description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="results", type=Path)
+    ap.add_argument("--quick", action="store_true", help="tiny sizes, 10 steps, one repeat")
+    ap.add_argument("--sizes-2d", default=None, help="2-D dam-break sizes (default 1e4,3e4,1e5,3e5,1e6)")
+    ap.add_argument("--sizes-3d", default=None, help="3-D still-water sizes (default 2e4,1e5,2e5)")
+    ap.add_argument("--threads", default="1,2")
+    ap.add_argument("--shared-size", type=float, default=None, help="dam-break size of the shared check (1e4)")
+    ap.add_argument("--repeats", type=int, default=None, help="interleaved repeats (default 2; 1 with --quick)")
+    args = ap.parse_args(argv)
+    sizes_2d = parse_sizes(args.sizes_2d, (1e3, 2e3) if args.quick else SIZES_2D)
+    sizes_3d = parse_sizes(args.sizes_3d, (1e3,) if args.quick else SIZES_3D)
+    threads = [int(t) for t in args.threads.split(",")]
+    repeats = max(1, args.repeats or (1 if args.quick else 2))
+    shared_size = args.shared_size or (1e3 if args.quick else 1e4)
+    load = os.getloadavg()
+    print(f"load average at start: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} on {os.cpu_count()} CPUs")
+    start = time.perf_counter()
+    records = scaling_cases(sizes_2d, sizes_3d, threads, args.quick, repeats)
+    lin = linearity(records)
+    policies = shared_machine(shared_size, bench.default_steps(int(shared_size), args.quick), 2, repeats)
+    end_load = os.getloadavg()
+    options = {"sizes_2d": sizes_2d, "sizes_3d": sizes_3d, "threads": threads, "quick": args.quick,
+               "repeats": repeats, "shared_size": shared_size}
+    attrs = provenance_attrs(options, max(threads), time.perf_counter() - start, extra={
+        **bench.machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
+        "integrator": "verlet", "benchmark": "sphlab cost per particle-step against N, threads and wait policy"})
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_dataset(to_dataset(records, policies, lin, attrs), args.out / "bench_scaling.nc")
+    plot(records, policies, args.out / "bench_scaling.png")
+    print("\n| scene | N | threads | steps | ns/part-step | Mpart-steps/s | load |\n|---|---|---|---|---|---|---|")
+    for r in records:
+        print(f"| {r['scene']} | {r['particles']} | {r['threads']} | {r['steps']} | {r['cost_ns']:.0f} | "
+              f"{r['particle_steps_per_s'] / 1e6:.2f} | {r['load_1min']:.2f} |")
+    print("\nO(N) check (max/min ns per particle-step, within 25 % passes):")
+    for series, ratio in lin.items():
+        print(f"  {series}: {ratio:.3f} {'PASS' if ratio <= 1 + O_N_TOLERANCE else 'FAIL'}")
+    print("\n| policy | effective GOMP_SPINCOUNT | unloaded (s) | idle CPUs before | other core busy (s) | slowdown |"
+          "\n|---|---|---|---|---|---|")
+    for p in policies:
+        print(f"| {p['policy']} | {p['effective_spincount']} | {p['unloaded_wall_time']:.3f} | "
+              f"{p['idle_cpus_unloaded']:.2f} | {p['loaded_wall_time']:.3f} | {p['slowdown']:.2f} |")
+    if any(p["idle_cpus_unloaded"] < 1.5 for p in policies):
+        print("WARNING: another process held a CPU during an 'unloaded' run, so that baseline was already loaded "
+              "and its slowdown is understated")
+    print(f"\nload average at end: {end_load[0]:.2f}; wrote {args.out / 'bench_scaling.nc'} and .png")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
