@@ -470,7 +470,7 @@ def test_non_dask_service_at_the_scheduler_address(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_silent_peer_at_the_scheduler_address_does_not_hang(tmp_path: Path) -> None:
-    # Client(..., timeout="10s") in sphlab.sweep: allow that, the interpreter start and some slack
+    # sphlab.sweep._connect gives up after 8 + 2 s: allow that, the interpreter start and some slack
     assert fake_peer("silent", tmp_path, timeout=20).startswith("CONNECTIONERROR")
 
 

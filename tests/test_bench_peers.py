@@ -1,0 +1,124 @@
+"""The deterministic parts of the peer and scaling benchmarks (``sphlab.bench_peers``,
+``sphlab.bench_scaling``): argument handling, matched scenes, parsing PySPH's output, the error
+when PySPH is missing, and the quick scaling run's result file. Never their timings: a benchmark
+is not a timed test.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import warnings
+
+import numpy as np
+import pytest
+from conftest import taylor_green
+
+from sphlab import bench_peers, bench_scaling
+from sphlab.io import read_dataset
+
+
+def test_missing_peer_venv_fails_clearly(tmp_path, capsys):
+    venv = tmp_path / "no-such-venv"
+    assert bench_peers.main(["--out", str(tmp_path / "out"), "--peer-venv", str(venv), "--quick"]) == 2
+    err = capsys.readouterr().err
+    assert "PySPH is not available" in err and str(venv) in err
+    assert "python3 -m venv" in err and bench_peers.PYSPH_PIN in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_peer_venv_without_pysph_fails_clearly(tmp_path, capsys):
+    python = tmp_path / "venv" / "bin" / "python"
+    python.parent.mkdir(parents=True)
+    python.write_text("#!/bin/sh\necho \"ModuleNotFoundError: No module named 'pysph'\" >&2\nexit 1\n")
+    python.chmod(0o755)
+    assert bench_peers.main(["--out", str(tmp_path / "out"), "--peer-venv", str(tmp_path / "venv")]) == 2
+    err = capsys.readouterr().err
+    assert "cannot import pysph" in err and "No module named 'pysph'" in err
+
+
+def test_cases_follow_the_options():
+    plan = bench_peers.cases(1.0, [50, 100], 0.5)
+    assert [c["case"] for c in plan] == ["dambreak_2d", "taylor_green_nx50", "taylor_green_nx100"]
+    assert plan[0]["pysph"] == ("dam_break_2d", ["--tf", "1.0", "--disable-output"])
+    example, args = plan[2]["pysph"]
+    assert example == "taylor_green" and args[:4] == ["--scheme", "edac", "--nx", "100"]
+    assert plan[2]["scene"]().end_time == 0.5 and len(plan[2]["scene"]().fluids[0].points) == 100 ** 2
+    assert all(c["differs"] for c in plan)
+    assert bench_scaling.parse_sizes("1e4,3e4", (1.0,)) == [1e4, 3e4]
+    assert bench_scaling.parse_sizes(None, (2e4, 1e5)) == [2e4, 1e5]
+
+
+def test_dambreak_scene_matches_pysph_example():
+    """PySPH's dam_break_2d reports 2278 fluid and 1660 boundary particles at dx = 0.03."""
+    fluid, wall = bench_peers.pysph_dambreak_points()
+    assert (len(fluid), len(wall)) == (2278, 1660)
+    scene = bench_peers.dambreak_scene(1.0)
+    scene.validate()
+    p = scene.physics
+    assert math.isclose(p.sound_speed_value, 10 * math.sqrt(2 * 9.81 * 2.0))
+    assert math.isclose(scene.smoothing_length, 1.3 * 0.03)
+    assert p.viscosity.alpha == 0.1 and p.kernel == "wendland" and p.density_diffusion is None
+    assert math.isclose(np.min(np.linalg.norm(fluid[:, None] - wall[None], axis=2)), 0.03)
+
+
+def test_taylor_green_copy_matches_conftest():
+    ours, theirs = bench_peers.taylor_green_scene(20), taylor_green(20)
+    np.testing.assert_array_equal(ours.fluids[0].points, theirs.fluids[0].points)
+    np.testing.assert_array_equal(ours.fluids[0].velocity, theirs.fluids[0].velocity)
+    np.testing.assert_array_equal(ours.fluids[0].pressure, theirs.fluids[0].pressure)
+    assert ours.physics == theirs.physics and ours.domain == theirs.domain
+
+
+def test_l1_velocity_error_definition():
+    pts = bench_peers.taylor_green_scene(30).fluids[0].points
+    t = 0.5
+    decay = math.exp(-8 * math.pi ** 2 * t / 100.0)
+    x, y = pts[:, 0], pts[:, 1]
+    u = decay * np.column_stack([-np.cos(2 * np.pi * x) * np.sin(2 * np.pi * y),
+                                 np.sin(2 * np.pi * x) * np.cos(2 * np.pi * y)])
+    assert bench_peers.l1_velocity_error(pts, u, t) < 1e-12
+    assert math.isclose(bench_peers.l1_velocity_error(pts, 1.1 * u, t), 0.1, rel_tol=1e-9)
+
+
+def test_parse_pysph_output(tmp_path):
+    db = "Using h = 0.039\nNo of particles:\n  fluid: 2278\n  boundary: 1660\n  Total: 3938\n-----\nRun took: 1 secs"
+    assert bench_peers.particle_count(db) == 3938
+    tg = "Taylor green vortex problem :: nfluid = 2500, dt = 0.0005\nNo of particles:\n  fluid: 3600\n-----\n"
+    assert bench_peers.particle_count(tg) == 2500  # the block counts periodic ghosts
+    csv = tmp_path / "profile_info.csv"
+    csv.write_text("rank,level,function,calls,time\n0,0,acceleration_eval_0,294,2.3\n"
+                   "0,0,Solver._get_timestep,295,0.03\n")
+    assert bench_peers.profile_calls(csv) == {"acceleration_eval_0": 294, "Solver._get_timestep": 295}
+
+
+@pytest.fixture(scope="module")
+def scaling_quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench_scaling")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert bench_scaling.main(["--out", str(out), "--quick", "--sizes-2d", "1e3,2e3", "--sizes-3d", "1e3"]) == 0
+    return out, read_dataset(out / "bench_scaling.nc")
+
+
+def test_scaling_quick_writes_complete_results(scaling_quick):
+    out, ds = scaling_quick
+    assert (out / "bench_scaling.png").stat().st_size > 0
+    assert set(ds["scene"].values) == {"dambreak_2d", "still_water_3d"}
+    assert set(ds["threads"].values.tolist()) == {1, 2}
+    assert ds.sizes["case"] == 6 and (ds["cost_ns"] > 0).all() and (ds["steps"] >= 10).all()
+    assert set(ds["series"].values) == {"dambreak_2d/t1", "dambreak_2d/t2", "still_water_3d/t1", "still_water_3d/t2"}
+    assert (ds["cost_max_over_min"] >= 1).all()
+    for name in ("load_average_start", "cpu_model", "git_commit"):
+        assert name in ds.attrs
+
+
+def test_scaling_quick_controls_the_wait_policy(scaling_quick):
+    ds = scaling_quick[1].set_coords("policy")
+    spin = dict(zip(ds["policy"].values, ds["policy_effective_spincount"].values.tolist()))
+    assert spin["package_default"] == 10000  # sphlab's GOMP_SPINCOUNT default
+    assert spin["passive"] == 0
+    assert spin["libgomp_default"] > 10000  # libgomp's own default (300000)
+    assert spin["passive_env_only"] == 10000  # OMP_WAIT_POLICY alone loses to sphlab's GOMP_SPINCOUNT
+    assert (ds["policy_slowdown"] > 0).all() and (ds["policy_unloaded_wall_time"] > 0).all()
+    assert ((ds["policy_idle_cpus_unloaded"] >= 0) & (ds["policy_idle_cpus_unloaded"] <= os.cpu_count() + 0.01)).all()
