@@ -1,51 +1,11 @@
-"""Shared small scenes for the physics tests (coarse on purpose: each runs in seconds)."""
+"""Shared fixtures for the physics tests; the scene builders live in :mod:`sphlab.scenes`."""
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import pytest
 
-from sphlab import geometry
-from sphlab.scene import (Domain, Fluid, LaminarViscosity, Output, Physics, Scene, Shifting, SoundSpeed, Wall)
-
-G = 9.81
-
-
-def hydrostatic_tank(dx: float = 0.02, depth: float = 0.5, width: float = 0.5, end_time: float = 1.5,
-                     sound_coefficient: float = 10.0, **physics) -> Scene:
-    """Still water of ``depth`` in an open tank, initialised hydrostatically."""
-    h = 1.5 * dx
-    layers = geometry.wall_layers(dx, h)
-    pad = (layers + 1) * dx
-    return Scene(
-        name="hydrostatic", particle_spacing=dx,
-        domain=Domain((-pad, -pad), (width + pad, depth + 0.2 + pad)),
-        physics=Physics(sound_speed=SoundSpeed(math.sqrt(G * depth), sound_coefficient), **physics),
-        end_time=end_time,
-        fluids=[Fluid(geometry.box((0, 0), (width, depth), dx))],
-        walls=[Wall(geometry.tank_walls((0, 0), (width, depth + 0.2), dx, layers))],
-        hydrostatic_surface=depth,
-        output=Output(diagnostics_interval=0.01),
-    )
-
-
-def taylor_green(nx: int, end_time: float = 0.5, reynolds: float = 100.0, shifting: float = 10.0) -> Scene:
-    """Taylor-Green vortex in the periodic unit box, U = 1, laminar viscosity nu = 1/Re."""
-    dx = 1.0 / nx
-    pts = geometry.box((0, 0), (1, 1), dx)
-    x, z = pts[:, 0], pts[:, 1]
-    u = np.column_stack([-np.cos(2 * np.pi * x) * np.sin(2 * np.pi * z), np.sin(2 * np.pi * x) * np.cos(2 * np.pi * z)])
-    p = -1000.0 / 4 * (np.cos(4 * np.pi * x) + np.cos(4 * np.pi * z))
-    return Scene(
-        name="taylor_green", particle_spacing=dx, domain=Domain((0, 0), (1, 1), (True, True)),
-        physics=Physics(sound_speed=SoundSpeed(1.0, 10.0), gravity=(0.0, 0.0),
-                        viscosity=LaminarViscosity(1.0 / reynolds), density_diffusion=0.1,
-                        shifting=Shifting(coefficient=shifting)),
-        end_time=end_time, fluids=[Fluid(pts, velocity=u, pressure=p)],
-        output=Output(diagnostics_interval=0.01, snapshot_times=[end_time]),
-    )
+from sphlab.scenes import G, hydrostatic_tank, taylor_green  # noqa: F401 - re-exported for the tests
 
 
 @pytest.fixture(scope="session")
