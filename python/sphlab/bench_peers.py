@@ -45,8 +45,8 @@ G = 9.81
 DB_DX, DB_HDX, DB_ALPHA, DB_CFL = 0.03, 1.3, 0.1, 0.3
 DB_C0 = 10.0 * math.sqrt(2 * G * 2.0)
 DB_DIFFERS = [
-    "integrator: PySPH PECIntegrator (predict-evaluate-correct, WCSPHStep) vs sphlab symplectic "
-    "(DualSPHysics form); one interaction pass per step in both",
+    "integrator: PySPH PECIntegrator (predict-evaluate-correct, WCSPHStep; one interaction pass per step) "
+    "vs sphlab symplectic (DualSPHysics form; two passes per step)",
     "XSPH velocity correction (eps = 0.5) in PySPH only",
     "smoothing length: PySPH updates h from the density every step (Ferrari, update_h=True); sphlab keeps h fixed",
     "time step: both cfl 0.3 x min(sqrt(h/|a|), h/(c0 + h max v.x/r^2)); PySPH damps the first 50 steps (n_damp)",
@@ -160,18 +160,12 @@ def dambreak_scene(end_time: float) -> Scene:
 
 
 def taylor_green_scene(nx: int, end_time: float = 0.5, reynolds: float = 100.0, shifting: float = 10.0) -> Scene:
-    """Taylor-Green vortex in the periodic unit box, U = 1, nu = 1/Re (as tests/conftest.py)."""
-    dx = 1.0 / nx
-    pts = geometry.box((0, 0), (1, 1), dx)
-    x, z = pts[:, 0], pts[:, 1]
-    u = np.column_stack([-np.cos(2 * np.pi * x) * np.sin(2 * np.pi * z), np.sin(2 * np.pi * x) * np.cos(2 * np.pi * z)])
-    p = -1000.0 / 4 * (np.cos(4 * np.pi * x) + np.cos(4 * np.pi * z))
-    return Scene(name="taylor_green", particle_spacing=dx, domain=Domain((0, 0), (1, 1), (True, True)),
-                 physics=Physics(sound_speed=SoundSpeed(1.0, 10.0), gravity=(0.0, 0.0),
-                                 viscosity=LaminarViscosity(1.0 / reynolds), density_diffusion=0.1,
-                                 shifting=Shifting(coefficient=shifting)),
-                 end_time=end_time, fluids=[Fluid(pts, velocity=u, pressure=p)],
-                 output=Output(diagnostics_interval=end_time / 50, snapshot_times=[end_time]))
+    """The tests' Taylor-Green vortex (:func:`sphlab.scenes.taylor_green`), sampled 50 times."""
+    from sphlab.scenes import taylor_green
+
+    scene = taylor_green(nx, end_time, reynolds, shifting)
+    scene.output = Output(diagnostics_interval=end_time / 50, snapshot_times=[end_time])
+    return scene
 
 
 def l1_velocity_error(pos: np.ndarray, vel: np.ndarray, t: float, reynolds: float = 100.0) -> float:
