@@ -32,6 +32,7 @@ import xarray as xr
 
 from sphlab import geometry
 from sphlab.bench import machine_info  # imports sphlab.engine, which sets GOMP_SPINCOUNT
+from sphlab.bench_scaling import wait_idle
 from sphlab.engine import build_simulation
 from sphlab.io import write_dataset
 from sphlab.provenance import provenance_attrs
@@ -212,8 +213,10 @@ def cases(db_tf: float, tg_nx: Sequence[int], tg_tf: float) -> list[dict[str, An
     return out
 
 
-def compare(plan: list[dict[str, Any]], py: Path, threads: int, repeats: int, workdir: Path) -> list[dict[str, Any]]:
-    """Warm PySPH's code cache, then alternate PySPH and sphlab runs; keep each one's fastest."""
+def compare(plan: list[dict[str, Any]], py: Path, threads: int, repeats: int, workdir: Path,
+            wait: float = 0.0) -> list[dict[str, Any]]:
+    """Warm PySPH's code cache, then alternate PySPH and sphlab runs (each after waiting up to
+    ``wait`` s for ``threads`` idle CPUs); keep each one's fastest."""
     for c in plan:  # compile PySPH's generated extension once per example (cached in ~/.pysph)
         example, args = c["pysph"]
         run_pysph(py, example, [*args, "--max-steps", "2"], workdir, threads)
@@ -222,13 +225,14 @@ def compare(plan: list[dict[str, Any]], py: Path, threads: int, repeats: int, wo
         for c in plan:
             order = ("pysph", "sphlab") if k % 2 == 0 else ("sphlab", "pysph")
             for code in order:
+                idle = wait_idle(threads - 0.3, wait)
                 rec = (run_pysph(py, *c["pysph"], workdir, threads) if code == "pysph"
                        else run_sphlab(c["scene"](), threads))
-                rec.update(case=c["case"], threads=threads, differs=c["differs"], matched=c["matched"],
+                rec.update(case=c["case"], threads=threads, idle_cpus=idle, differs=c["differs"], matched=c["matched"],
                            physics_differs="; ".join(c["differs"]))
                 rec["particle_steps_per_s"] = rec["particles"] * rec["steps"] / rec["wall_time"]
                 print(f"  {c['case']} {code}: N={rec['particles']} steps={rec['steps']} {rec['wall_time']:.2f} s "
-                      f"load {rec['load_1min']:.2f}", flush=True)
+                      f"load {rec['load_1min']:.2f}, {idle:.2f} CPUs idle before", flush=True)
                 key = (c["case"], code)
                 if key not in best or rec["wall_time"] < best[key]["wall_time"]:
                     best[key] = rec
@@ -242,6 +246,7 @@ NUMERIC = {"particles": ("1", "total particles"), "steps": ("1", "time steps to 
            "interaction_passes": ("1", "neighbour interaction passes (acceleration evaluations)"),
            "l1_velocity_error": ("1", "Taylor-Green: mean |(|u| - |u_exact|)| / mean |u_exact| at the end"),
            "load_1min": ("1", "1-minute load average when the run started"), "threads": ("1", "OpenMP threads"),
+           "idle_cpus": ("1", "idle CPUs over 0.25 s just before the run (/proc/stat)"),
            "end_time": ("s", "simulated end time (PySPH dam break: the --tf it was given)")}
 
 
@@ -278,12 +283,12 @@ def markdown(records: list[dict[str, Any]], load: Sequence[float], end_load: Seq
     lines = [f"# sphlab vs PySPH {version}", "", f"Load average at start {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}, "
              f"at end {end_load[0]:.2f}; {os.cpu_count()} CPUs; fastest of the alternating repeats; both codes with "
              f"GOMP_SPINCOUNT={os.environ.get('GOMP_SPINCOUNT', 'unset')}. Wall = solver loop only.", "",
-             "| case | code | N | threads | steps | wall (s) | Mpart-steps/s | L1 vel. error | load |",
-             "|" + "---|" * 9]
+             "| case | code | N | threads | steps | wall (s) | Mpart-steps/s | L1 vel. error | load | idle CPUs |",
+             "|" + "---|" * 10]
     for r in records:
         lines.append(f"| {r['case']} | {r['code']} | {r['particles']} | {r['threads']} | {r['steps']} | "
                      f"{r['wall_time']:.2f} | {r['particle_steps_per_s'] / 1e6:.3f} | {r['l1_velocity_error']:.4f} | "
-                     f"{r['load_1min']:.2f} |")
+                     f"{r['load_1min']:.2f} | {r['idle_cpus']:.2f} |")
     lines += ["", "| case | wall sphlab/PySPH | throughput sphlab/PySPH | steps sphlab/PySPH | L1 sphlab/PySPH |",
               "|---|---|---|---|---|"]
     lines += [f"| {c} | {v['wall_time_ratio']:.3f} | {v['throughput_ratio']:.2f} | {v['steps_ratio']:.2f} | "
@@ -307,6 +312,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="dam-break end time in s (default 0.7; PySPH's example blows up after ~0.8 s)")
     ap.add_argument("--tg-nx", default=None, help="Taylor-Green resolutions (default 50,100)")
     ap.add_argument("--tg-tf", type=float, default=None, help="Taylor-Green end time (default 0.5)")
+    ap.add_argument("--wait-idle", type=float, default=None,
+                    help="wait up to this many s before each run for enough idle CPUs (default 30; 0 with --quick)")
     args = ap.parse_args(argv)
     try:
         py, version = peer_python(args.peer_venv)
@@ -317,18 +324,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     tg_tf = args.tg_tf or (0.05 if args.quick else 0.5)
     tg_nx = [int(n) for n in (args.tg_nx or ("20" if args.quick else "50,100")).split(",")]
     repeats = max(1, args.repeats or (1 if args.quick else 2))
+    wait = args.wait_idle if args.wait_idle is not None else (0.0 if args.quick else 30.0)
     load = os.getloadavg()
     print(f"PySPH {version} from {py}; load average at start: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="bench_peers_") as tmp:
         try:
-            records = compare(cases(db_tf, tg_nx, tg_tf), py, args.threads, repeats, Path(tmp))
+            records = compare(cases(db_tf, tg_nx, tg_tf), py, args.threads, repeats, Path(tmp), wait)
         except PeerUnavailable as err:
             print(f"bench_peers: {err}", file=sys.stderr)
             return 3
     end_load = os.getloadavg()
     options = {"quick": args.quick, "threads": args.threads, "repeats": repeats, "dambreak_tf": db_tf,
-               "tg_nx": tg_nx, "tg_tf": tg_tf, "peer_venv": str(args.peer_venv)}
+               "tg_nx": tg_nx, "tg_tf": tg_tf, "peer_venv": str(args.peer_venv), "wait_idle": wait}
     attrs = provenance_attrs(options, args.threads, time.perf_counter() - start, extra={
         **machine_info(), "pysph_version": version, "load_average_start": list(load),
         "load_average_end": list(end_load), "benchmark": "sphlab vs PySPH on matched scenes"})

@@ -52,7 +52,7 @@ def scene_for(name: str, target: float) -> Any:
 
 
 def scaling_cases(sizes_2d: Sequence[float], sizes_3d: Sequence[float], threads: Sequence[int], quick: bool,
-                  repeats: int) -> list[dict[str, Any]]:
+                  repeats: int, wait: float = 0.0) -> list[dict[str, Any]]:
     """Each scene and size timed at every thread count, repeats interleaved; fastest kept."""
     records: list[dict[str, Any]] = []
     for name, sizes in (("dambreak_2d", sizes_2d), ("still_water_3d", sizes_3d)):
@@ -62,9 +62,10 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_3d: Sequence[float], threads:
             best: dict[int, dict[str, Any]] = {}
             for _ in range(repeats):
                 for t in threads:
-                    rec = bench.time_case(scene, t, steps, max(2, steps // 10))
+                    idle = wait_idle(t - 0.3, wait)
+                    rec = {**bench.time_case(scene, t, steps, max(2, steps // 10)), "idle_cpus": idle}
                     print(f"  {name}: N={rec['particles']} threads={t} {rec['cost_ns']:.0f} ns/part-step "
-                          f"(load {rec['load_1min']:.2f})", flush=True)
+                          f"(load {rec['load_1min']:.2f}, {idle:.2f} CPUs idle before)", flush=True)
                     if t not in best or rec["wall_time"] < best[t]["wall_time"]:
                         best[t] = {**rec, "scene": name}
             records += best.values()
@@ -92,7 +93,7 @@ def busy_core() -> Iterator[subprocess.Popen]:
         proc.wait()
 
 
-def idle_cpus(interval: float = 0.5) -> float:
+def idle_cpus(interval: float = 0.25) -> float:
     """CPUs idle over the next ``interval`` seconds (from /proc/stat), machine-wide."""
     def sample() -> tuple[int, int]:
         with open("/proc/stat") as fh:
@@ -103,12 +104,21 @@ def idle_cpus(interval: float = 0.5) -> float:
     return (os.cpu_count() or 1) * (i1 - i0) / max(1, t1 - t0)
 
 
+def wait_idle(need: float, timeout: float) -> float:
+    """Wait up to ``timeout`` s for ``need`` idle CPUs (the machine is shared); the last idle count."""
+    deadline = time.monotonic() + timeout
+    idle = idle_cpus()
+    while idle < need and time.monotonic() < deadline:
+        idle = idle_cpus()
+    return idle
+
+
 def worker(spec: dict[str, Any]) -> None:
     """Subprocess side of the shared-machine check: time unloaded, then with a busy core; print JSON."""
     scene = scene_for(spec["scene"], spec["size"])
     out: dict[str, list[dict[str, Any]]] = {"unloaded": [], "loaded": []}
     for _ in range(spec["repeats"]):
-        idle = idle_cpus()
+        idle = wait_idle(spec["threads"] - 0.3, spec["wait"])
         out["unloaded"].append({**bench.time_case(scene, spec["threads"], spec["steps"], 2), "idle_cpus": idle})
         with busy_core():
             idle = idle_cpus()
@@ -122,9 +132,9 @@ def policy_env(name: str) -> dict[str, str]:
     return {**env, **POLICIES[name][0], "OMP_DISPLAY_ENV": "VERBOSE"}
 
 
-def shared_machine(size: float, steps: int, threads: int, repeats: int) -> list[dict[str, Any]]:
+def shared_machine(size: float, steps: int, threads: int, repeats: int, wait: float = 0.0) -> list[dict[str, Any]]:
     """Slowdown with the other core busy, for every policy (each in a fresh subprocess)."""
-    spec = {"scene": "dambreak_2d", "size": size, "steps": steps, "threads": threads, "repeats": repeats}
+    spec = {"scene": "dambreak_2d", "size": size, "steps": steps, "threads": threads, "repeats": repeats, "wait": wait}
     records = []
     for name, (_, preload) in POLICIES.items():
         code = ("import ctypes; ctypes.CDLL('libgomp.so.1'); " if preload else "") + \
@@ -150,14 +160,15 @@ def shared_machine(size: float, steps: int, threads: int, repeats: int) -> list[
 
 
 SCALING_VARS = ("particles", "threads", "steps", "wall_time", "particle_steps_per_s", "cost_ns", "load_1min")
+IDLE = ("1", "idle CPUs over 0.25 s just before the run (/proc/stat)")
 POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OMP_DISPLAY_ENV)"),
                "preloaded_libgomp": ("1", "1: libgomp loaded before sphlab (its GOMP_SPINCOUNT default did not apply)"),
                "particles": ("1", "total particles"), "steps": ("1", "timed steps"),
                "unloaded_wall_time": ("s", "wall time, other core idle"),
                "loaded_wall_time": ("s", "wall time, other core running a CPU-burning process"),
                "slowdown": ("1", "loaded / unloaded wall time"), "load_1min": ("1", "1-minute load at the start"),
-               "idle_cpus_unloaded": ("1", "idle CPUs over 0.5 s just before the unloaded run (/proc/stat)"),
-               "idle_cpus_loaded": ("1", "idle CPUs over 0.5 s with the burner running, before the loaded run")}
+               "idle_cpus_unloaded": ("1", "idle CPUs over 0.25 s just before the unloaded run (/proc/stat)"),
+               "idle_cpus_loaded": ("1", "idle CPUs over 0.25 s with the burner running, before the loaded run")}
 
 
 def to_dataset(records: list[dict[str, Any]], policies: list[dict[str, Any]], lin: dict[str, float],
@@ -169,6 +180,7 @@ def to_dataset(records: list[dict[str, Any]], policies: list[dict[str, Any]], li
         units, long_name = bench.VARIABLES[key]
         ds[key] = ("case", np.array([r[key] for r in records]), {"units": units, "long_name": long_name})
     ds["scene"] = ("case", np.array([r["scene"] for r in records], dtype=object))
+    ds["idle_cpus"] = ("case", np.array([r["idle_cpus"] for r in records]), {"units": IDLE[0], "long_name": IDLE[1]})
     for key, (units, long_name) in POLICY_VARS.items():
         ds[f"policy_{key}"] = ("policy", np.array([p[key] for p in policies]), {"units": units, "long_name": long_name})
     ds["policy_env"] = ("policy", np.array([p["env"] for p in policies], dtype=object))
@@ -221,6 +233,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--shared-size", type=float, default=None, help="dam-break size of the shared check (1e4)")
     ap.add_argument("--repeats", type=int, default=None, help="interleaved repeats (default 2; 1 with --quick)")
+    ap.add_argument("--wait-idle", type=float, default=None,
+                    help="before each timed (unloaded) run, wait up to this many s for enough idle CPUs (default 30; "
+                         "0 with --quick)")
     args = ap.parse_args(argv)
     sizes_2d = parse_sizes(args.sizes_2d, (1e3, 2e3) if args.quick else SIZES_2D)
     sizes_3d = parse_sizes(args.sizes_3d, (1e3,) if args.quick else SIZES_3D)
@@ -230,22 +245,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     load = os.getloadavg()
     print(f"load average at start: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} on {os.cpu_count()} CPUs")
     start = time.perf_counter()
-    records = scaling_cases(sizes_2d, sizes_3d, threads, args.quick, repeats)
+    wait = args.wait_idle if args.wait_idle is not None else (0.0 if args.quick else 30.0)
+    records = scaling_cases(sizes_2d, sizes_3d, threads, args.quick, repeats, wait)
     lin = linearity(records)
-    policies = shared_machine(shared_size, bench.default_steps(int(shared_size), args.quick), 2, repeats)
+    policies = shared_machine(shared_size, bench.default_steps(int(shared_size), args.quick), 2, repeats, wait)
     end_load = os.getloadavg()
     options = {"sizes_2d": sizes_2d, "sizes_3d": sizes_3d, "threads": threads, "quick": args.quick,
-               "repeats": repeats, "shared_size": shared_size}
+               "repeats": repeats, "shared_size": shared_size, "wait_idle": wait}
     attrs = provenance_attrs(options, max(threads), time.perf_counter() - start, extra={
         **bench.machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
         "integrator": "verlet", "benchmark": "sphlab cost per particle-step against N, threads and wait policy"})
     args.out.mkdir(parents=True, exist_ok=True)
     write_dataset(to_dataset(records, policies, lin, attrs), args.out / "bench_scaling.nc")
     plot(records, policies, args.out / "bench_scaling.png")
-    print("\n| scene | N | threads | steps | ns/part-step | Mpart-steps/s | load |\n|---|---|---|---|---|---|---|")
+    print("\n| scene | N | threads | steps | ns/part-step | Mpart-steps/s | load | idle CPUs before |\n"
+          "|---|---|---|---|---|---|---|---|")
     for r in records:
         print(f"| {r['scene']} | {r['particles']} | {r['threads']} | {r['steps']} | {r['cost_ns']:.0f} | "
-              f"{r['particle_steps_per_s'] / 1e6:.2f} | {r['load_1min']:.2f} |")
+              f"{r['particle_steps_per_s'] / 1e6:.2f} | {r['load_1min']:.2f} | {r['idle_cpus']:.2f} |")
     print("\nO(N) check (max/min ns per particle-step, within 25 % passes):")
     for series, ratio in lin.items():
         print(f"  {series}: {ratio:.3f} {'PASS' if ratio <= 1 + O_N_TOLERANCE else 'FAIL'}")
