@@ -38,11 +38,10 @@ bench-engine: $(STAMP)
 bench-scaling: $(STAMP)
 	$(PY) -m sphlab.bench_scaling --out $(OUT)
 
-# PySPH lives in its own environment, never a dependency of sphlab (its .gitignore keeps it out of git).
+# PySPH lives in its own environment (.venv-peers, git-ignored), never a dependency of sphlab.
 PEER_VENV := .venv-peers
 $(PEER_VENV)/.pysph-installed:
 	$(PYTHON) -m venv $(PEER_VENV)
-	echo '*' > $(PEER_VENV)/.gitignore
 	$(PEER_VENV)/bin/pip install -q "pysph==1.0b2" matplotlib setuptools
 	touch $@
 

@@ -14,7 +14,8 @@ from sphlab.scene import (ArtificialViscosity, ConstantVelocity, ElevationProbes
 # libgomp's default spin-wait (300k spins) collapses throughput when another process holds a
 # core, while a passive wait costs ~0.1 ms per parallel region on this VM. A short spin is the
 # measured compromise (README, "Threads on a shared machine"). Must precede the engine import.
-os.environ.setdefault("GOMP_SPINCOUNT", "10000")
+if "OMP_WAIT_POLICY" not in os.environ:  # an explicit wait policy is the user's choice
+    os.environ.setdefault("GOMP_SPINCOUNT", "10000")
 
 from sphlab import _engine  # noqa: E402
 
