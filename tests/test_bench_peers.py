@@ -119,6 +119,6 @@ def test_scaling_quick_controls_the_wait_policy(scaling_quick):
     assert spin["package_default"] == 10000  # sphlab's GOMP_SPINCOUNT default
     assert spin["passive"] == 0
     assert spin["libgomp_default"] > 10000  # libgomp's own default (300000)
-    assert spin["passive_env_only"] == 10000  # OMP_WAIT_POLICY alone loses to sphlab's GOMP_SPINCOUNT
+    assert spin["passive_env_only"] == 0  # an explicit OMP_WAIT_POLICY is respected (no spin-count default)
     assert (ds["policy_slowdown"] > 0).all() and (ds["policy_unloaded_wall_time"] > 0).all()
     assert ((ds["policy_idle_cpus_unloaded"] >= 0) & (ds["policy_idle_cpus_unloaded"] <= os.cpu_count() + 0.01)).all()
