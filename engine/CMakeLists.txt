@@ -26,11 +26,13 @@ pybind11_add_module(_engine
   bindings/bind_kernels.cpp
   bindings/bind_neighbours.cpp
   bindings/bind_config.cpp
+  bindings/bind_boundaries.cpp
   bindings/bind_simulation.cpp
   src/dispatch.cpp
   src/dispatch_2d.cpp
   src/dispatch_3d.cpp
-  src/simulation.cpp)
+  src/simulation.cpp
+  src/open_boundaries.cpp)
 target_include_directories(_engine PRIVATE include)
 target_link_libraries(_engine PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX)
 target_compile_options(_engine PRIVATE ${SPHLAB_OPT_FLAGS} -Wall -Wextra)

@@ -27,6 +27,7 @@ void bind_config_dim(py::module_& m, const std::string& suffix) {
         .def_readwrite("kinematic_viscosity", &C::kinematic_viscosity)
         .def_readwrite("density_diffusion", &C::density_diffusion)
         .def_readwrite("delta", &C::delta)
+        .def_readwrite("wall_density_diffusion", &C::wall_density_diffusion)
         .def_readwrite("diffusion_hydrostatic_correction", &C::diffusion_hydrostatic_correction)
         .def_readwrite("shifting", &C::shifting)
         .def_readwrite("shifting_coefficient", &C::shifting_coefficient)

@@ -99,8 +99,21 @@ void bind_simulation_dim(py::module_& m, const std::string& suffix) {
             py::dict out;
             out["sort"] = s.timings.sort; out["interaction"] = s.timings.interaction;
             out["integration"] = s.timings.integration; out["probes"] = s.timings.probes;
+            out["open_boundaries"] = s.timings.open_boundaries;
             return out;
         }, "Wall-clock seconds spent per phase since construction.")
+        .def("add_open_boundary", &S::add_open_boundary, py::arg("zone"),
+             "Add an inlet or outlet; its buffer particles (kind inflow) must be part of the particle set.")
+        .def("open_boundary_counters", [](const S& s) {
+            py::list out;
+            for (const auto& c : const_cast<S&>(s).open_boundaries().counters()) {
+                py::dict d;
+                d["created"] = c.created; d["deleted"] = c.deleted; d["mass_in"] = c.mass_in; d["mass_out"] = c.mass_out;
+                out.append(d);
+            }
+            return out;
+        }, "Per zone totals since t = 0: particles created/deleted, fluid mass in/out (kg, per m in 2-D).")
+        .def_property_readonly("stray_buffer_deleted", [](S& s) { return s.open_boundaries().stray_deleted(); })
         .def("set_diagnostics_interval", &S::set_diagnostics_interval, py::arg("interval"))
         .def("add_point_probes", [](S& s, const std::string& name, const py::array_t<Real, py::array::c_style | py::array::forcecast>& points,
                                     const Vec<Dim>& velocity, Real interval) {
@@ -195,6 +208,14 @@ void bind_simulation_dim(py::module_& m, const std::string& suffix) {
             d["kinetic_energy"] = copy_reshaped(g.kinetic_energy, {ns});
             d["max_density_deviation"] = copy_reshaped(g.max_density_deviation, {ns});
             d["momentum"] = copy_reshaped(g.momentum, {ns, Dim});
+            d["particle_count"] = copy_reshaped(g.particle_count, {ns});
+            const py::ssize_t nz = static_cast<py::ssize_t>(s.open_boundaries().zones().size());
+            d["open_mass_in"] = copy_reshaped(g.open_mass_in, {ns, nz});
+            d["open_mass_out"] = copy_reshaped(g.open_mass_out, {ns, nz});
+            d["open_created"] = copy_reshaped(g.open_created, {ns, nz});
+            d["open_deleted"] = copy_reshaped(g.open_deleted, {ns, nz});
+            g.particle_count.clear(); g.open_mass_in.clear(); g.open_mass_out.clear();
+            g.open_created.clear(); g.open_deleted.clear();
             g.time.clear(); g.step.clear(); g.dt.clear(); g.fluid_count.clear(); g.total_mass.clear();
             g.kinetic_energy.clear(); g.max_density_deviation.clear(); g.momentum.clear();
             return d;

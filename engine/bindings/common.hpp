@@ -62,5 +62,6 @@ void bind_kernels(py::module_& m);
 void bind_neighbours(py::module_& m);
 void bind_config(py::module_& m);
 void bind_simulation(py::module_& m);
+void bind_boundaries(py::module_& m);
 
 }  // namespace sphlab::bindings

@@ -12,5 +12,6 @@ PYBIND11_MODULE(_engine, m) {
     sphlab::bindings::bind_kernels(m);
     sphlab::bindings::bind_neighbours(m);
     sphlab::bindings::bind_config(m);
+    sphlab::bindings::bind_boundaries(m);
     sphlab::bindings::bind_simulation(m);
 }

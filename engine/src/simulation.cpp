@@ -66,7 +66,8 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
     ps_.reference_position = ps_.position;
     ps_.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
-        require(ps_.kind[i] <= 2, "kind", "particle kind must be fluid, fixed_boundary or moving_boundary");
+        require(ps_.kind[i] <= 4, "kind", "particle kind must be fluid, fixed_boundary, moving_boundary, inflow or outflow");
+        require(!is_buffer(ps_.kind[i]) || ps_.body_id[i] < 0, "body_id", "an inflow/outflow particle cannot belong to a body");
         require(ps_.body_id[i] < static_cast<std::int32_t>(bodies_.size()), "body_id", "refers to a missing body");
         require(ps_.kind[i] != static_cast<std::uint8_t>(ParticleKind::moving_boundary) || ps_.body_id[i] >= 0,
                 "body_id", "a moving boundary particle must belong to a body");
@@ -89,6 +90,7 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
     params_.alpha = c.artificial_alpha;
     params_.nu = c.kinematic_viscosity;
     params_.delta = c.delta;
+    params_.wall_density_diffusion = c.wall_density_diffusion;
     if (c.diffusion_hydrostatic_correction)
         params_.hydrostatic_density_gradient = c.reference_density * c.gravity / (c.sound_speed * c.sound_speed);
     params_.shifting_anticlump = c.shifting_anticlump;
@@ -166,6 +168,34 @@ void Simulation<Dim>::add_layer_force(LayerForceGroup<Dim> group) {
 }
 
 template <int Dim>
+void Simulation<Dim>::add_open_boundary(const OpenBoundaryZone<Dim>& zone) {
+    require(step_ == 0, "open boundary", "must be added before the first step");
+    open_.add(zone, 2.0 * config_.smoothing_length, config_.domain_lower, config_.domain_upper, ps_);
+    for (std::size_t i = 0; i < ps_.size() && zone.type == OpenBoundaryType::inlet; ++i) {
+        if (!is_wall(ps_.kind[i])) continue;
+        const Vec<Dim>& x = ps_.position[i];
+        require(!(zone.spans(x) && zone.depth(x) > 0.0 && zone.depth(x) < zone.breadth), "open boundary '" + zone.name + "'",
+                "wall particle " + std::to_string(ps_.id[i]) + " lies inside its buffer; move the wall or the zone");
+    }
+}
+
+template <int Dim>
+void Simulation<Dim>::update_open_boundaries() {
+    if (open_.empty()) return;
+    const double t0 = omp_get_wtime();
+    open_.update(ps_, eos_);
+    timings.open_boundaries += omp_get_wtime() - t0;
+}
+
+template <int Dim>
+void Simulation<Dim>::extrapolate_buffers() {
+    if (open_.empty()) return;
+    const double t0 = omp_get_wtime();
+    with_kernel<Dim>(config_.kernel, params_.h, [&](const auto& kernel) { open_.extrapolate(ps_, cells_, kernel, eos_); });
+    timings.open_boundaries += omp_get_wtime() - t0;
+}
+
+template <int Dim>
 void Simulation<Dim>::set_diagnostics_interval(Real interval) {
     require(interval > 0.0, "interval", "diagnostics interval must be positive");
     diagnostic_series_.interval = interval;
@@ -179,7 +209,9 @@ void Simulation<Dim>::advance(Real t_end) {
     sample(false);
     const Real tolerance = 1e-12 * std::max<Real>(1.0, std::abs(t_end));
     while (time_ < t_end - tolerance) {
+        update_open_boundaries();  // the particle count may change here, before the sort
         sort_particles();
+        extrapolate_buffers();
         interact();
         limit_ = compute_time_step(ps_, params_.h, params_.sound_speed, config_.courant, params_.nu);
         Real dt = std::min(limit_.dt, config_.dt_max);
@@ -233,7 +265,7 @@ void Simulation<Dim>::interact() {
 
 template <int Dim>
 void Simulation<Dim>::finish_update(std::ptrdiff_t i) {
-    if (!is_fluid(ps_.kind[i])) ps_.density[i] = std::max(ps_.density[i], config_.reference_density);  // no suction
+    if (is_wall(ps_.kind[i])) ps_.density[i] = std::max(ps_.density[i], config_.reference_density);  // no suction
     ps_.pressure[i] = eos_.pressure(ps_.density[i]);
 }
 
@@ -267,6 +299,8 @@ void Simulation<Dim>::symplectic_step(Real dt) {
         if (is_fluid(ps_.kind[i])) {
             ps_.position[i] += half * ps_.velocity[i];
             ps_.velocity[i] += half * ps_.acceleration[i];
+        } else if (is_buffer(ps_.kind[i])) {
+            ps_.position[i] += half * ps_.velocity[i];
         }
         ps_.density[i] += half * ps_.density_rate[i];
         finish_update(i);
@@ -281,6 +315,8 @@ void Simulation<Dim>::symplectic_step(Real dt) {
         if (is_fluid(ps_.kind[i])) {
             ps_.velocity[i] = ps_.velocity_start[i] + dt * ps_.acceleration[i];
             ps_.position[i] = ps_.position_start[i] + half * (ps_.velocity[i] + ps_.velocity_start[i]);
+        } else if (is_buffer(ps_.kind[i])) {
+            ps_.position[i] = ps_.position_start[i] + dt * ps_.velocity[i];
         }
         finish_update(i);
     }
@@ -306,6 +342,8 @@ void Simulation<Dim>::verlet_step(Real dt) {
             ps_.position[i] += dt * ps_.velocity[i] + (0.5 * dt * dt) * ps_.acceleration[i];
             ps_.velocity_previous[i] = ps_.velocity[i];
             ps_.velocity[i] = v_base + (euler ? dt : 2.0 * dt) * ps_.acceleration[i];
+        } else if (is_buffer(ps_.kind[i])) {
+            ps_.position[i] += dt * ps_.velocity[i];
         }
         finish_update(i);
     }
@@ -399,6 +437,13 @@ void Simulation<Dim>::sample(bool force) {
         d.step.push_back(step_);
         d.dt.push_back(last_dt_);
         d.fluid_count.push_back(static_cast<std::int64_t>(diag.fluid_count));
+        d.particle_count.push_back(static_cast<std::int64_t>(ps_.size()));
+        for (const auto& c : open_.counters()) {
+            d.open_mass_in.push_back(c.mass_in);
+            d.open_mass_out.push_back(c.mass_out);
+            d.open_created.push_back(c.created);
+            d.open_deleted.push_back(c.deleted);
+        }
         d.total_mass.push_back(diag.total_mass);
         d.kinetic_energy.push_back(diag.kinetic_energy);
         d.max_density_deviation.push_back(diag.max_density_deviation);

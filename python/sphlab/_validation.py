@@ -6,7 +6,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from sphlab.errors import SceneError
-from sphlab.scene import (INTEGRATORS, KERNELS, ArtificialViscosity, ConstantVelocity, ElevationProbes,
+from sphlab.open_boundaries import validate_open_boundaries
+from sphlab.scene import (INTEGRATORS, KERNELS, ArtificialViscosity, ConstantVelocity, ElevationProbes, Inlet,
                           LaminarViscosity, LayerForce, Oscillation, PointProbes, Rotation, Scene, Shifting, SoundSpeed,
                           TabulatedMotion, finite)
 
@@ -136,10 +137,11 @@ def validate_scene(scene: Scene) -> None:
                              f"({3 * support:g} m)")
     validate_physics(scene)
 
-    if not scene.fluids:
-        raise SceneError("fluids: the scene has no fluid; add a Fluid block")
+    has_inlet = any(isinstance(b, Inlet) for b in scene.open_boundaries)
+    if not scene.fluids and not has_inlet:
+        raise SceneError("fluids: the scene has no fluid; add a Fluid block (or an Inlet)")
     fluid = [_points(f.points, dim, f"fluids[{k}].points") for k, f in enumerate(scene.fluids)]
-    if sum(len(f) for f in fluid) == 0:
+    if sum(len(f) for f in fluid) == 0 and not has_inlet:
         raise SceneError("fluids: every fluid block is empty; check the geometry and particle_spacing")
     for k, (f, pts) in enumerate(zip(scene.fluids, fluid)):
         _inside(pts, lower, upper, f"fluids[{k}].points")
@@ -173,14 +175,15 @@ def validate_scene(scene: Scene) -> None:
         if b.reference_point is not None:
             _vector(b.reference_point, dim, f"bodies[{k}].reference_point")
         solid.append(pts)
-    if solid:
-        solid_pts = np.concatenate(solid)
-        all_fluid = np.concatenate(fluid)
+    solid_pts = np.concatenate(solid) if solid else np.zeros((0, dim))
+    all_fluid = np.concatenate(fluid) if fluid else np.zeros((0, dim))
+    if len(solid_pts) and len(all_fluid):
         dist, _ = cKDTree(solid_pts).query(all_fluid, k=1)
         k = int(np.argmin(dist))
         if dist[k] < 0.5 * dx:
             raise SceneError(f"fluids: fluid particle at {all_fluid[k].tolist()} overlaps a wall/body particle "
                              f"(distance {dist[k]:.3g} m < dx/2); leave a gap of dx between fluid and walls")
+    validate_open_boundaries(scene, all_fluid, solid_pts)
     for k, pr in enumerate(scene.probes):
         if finite(pr.interval, f"probes[{k}].interval") <= 0:
             raise SceneError(f"probes[{k}].interval: must be positive")

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 
 def wet_front(x: np.ndarray, fraction: np.ndarray, threshold: float = 0.5) -> np.ndarray:
@@ -105,3 +108,142 @@ def richardson(values: np.ndarray, spacings: np.ndarray, safety_factor: float = 
     extrapolated = (r21**p * f1 - f2) / (r21**p - 1)
     gci = safety_factor * abs(e21 / f1) / (r21**p - 1) if f1 != 0 else float("nan")
     return {"order": float(p), "extrapolated": float(extrapolated), "gci_fine": float(gci), "convergence": kind}
+
+
+# --- 2-D jet impinging on a flat plate: free-streamline theory ---------------------------------
+# G. I. Taylor, "Oblique impact of a jet on a plane surface", Phil. Trans. R. Soc. A 260, 96-100
+# (1966), doi:10.1098/rsta.1966.0034; L. M. Milne-Thomson, Theoretical Hydrodynamics (Macmillan),
+# chapter on free streamlines. The derivation is in the docstring of free_streamline_jet_cp.
+
+
+def free_streamline_jet_x(q_over_U: ArrayLike) -> np.ndarray:
+    """Position x/d on the plate where the free-streamline speed is q/U (the forward map).
+
+    x/d = (2/pi) [artanh(q/U) + arctan(q/U)] (derivation: :func:`free_streamline_jet_cp`). Odd in q: a
+    signed q/U = u/U gives the signed position; |q/U| = 1 gives +-inf (the wall jet far away).
+    Raises ValueError for |q/U| > 1 or NaN.
+    """
+    q = np.asarray(q_over_U, dtype=float)
+    if np.any(np.isnan(q)) or np.any(np.abs(q) > 1):
+        raise ValueError(f"q_over_U must lie in [-1, 1], got {q_over_U!r}")
+    with np.errstate(divide="ignore"):
+        return (2.0 / math.pi) * (np.arctanh(q) + np.arctan(q))
+
+
+def _plate_rapidity(a: np.ndarray) -> np.ndarray:
+    """s = artanh(q/U) >= 0 at distances a = |x|/d >= 0 (finite): root of (2/pi)[s + arctan tanh s] = a.
+
+    Newton from the lower bound of the bracket s in [max(pi a/4, pi a/2 - pi/4), pi a/2]; x(s)
+    is increasing and concave, so the iterates rise monotonically to the root (clipped to the
+    bracket as a safeguard). dx/ds = (2/pi)[1 + 1/cosh(2 s)] lies in [2/pi, 4/pi].
+    """
+    lo = np.maximum(math.pi * a / 4, math.pi * a / 2 - math.pi / 4)
+    hi = math.pi * a / 2
+    s = lo.copy()
+    for _ in range(100):
+        e = np.exp(-2.0 * s)
+        resid = (2.0 / math.pi) * (s + np.arctan(np.tanh(s))) - a
+        slope = (2.0 / math.pi) * (1.0 + 2.0 * e / (1.0 + e * e))  # 1/cosh(2s) without overflow
+        step = resid / slope
+        s = np.clip(s - step, lo, hi)
+        if np.all(np.abs(step) <= 4e-16 * (1.0 + s)):
+            break
+    return s
+
+
+def _rapidity_at(x_over_d: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """(x, s): the positions as an array and s = artanh(|q|/U) there (NaN where x is NaN, inf at +-inf)."""
+    x = np.asarray(x_over_d, dtype=float)
+    s = np.full(x.shape, np.nan)
+    a = np.abs(x)
+    finite = np.isfinite(a)
+    s[finite] = _plate_rapidity(a[finite])
+    s[np.isinf(a)] = np.inf
+    return x, s
+
+
+def free_streamline_jet_q(x_over_d: ArrayLike) -> np.ndarray:
+    """Signed speed u/U on the plate at x/d (inverse of :func:`free_streamline_jet_x`); NaN in, NaN out."""
+    x, s = _rapidity_at(x_over_d)
+    return np.sign(x) * np.tanh(s)
+
+
+def free_streamline_jet_cp(x_over_d: ArrayLike) -> np.ndarray:
+    """Plate pressure coefficient Cp = 2 P/(rho U^2) = 1 - (q/U)^2 of a 2-D jet normal to a plate.
+
+    ``x_over_d`` is the signed distance from the stagnation point in jet widths (Cp is even in
+    x); NaN positions give NaN. Cp(0) = 1, Cp(0.953) = 0.49994, Cp(2.5) = 7.414e-3,
+    Cp(10) = 4.4e-13 ~ 4 exp(pi/2 - pi |x|/d), Cp -> 0 as |x| -> inf.
+
+    Theory (steady, inviscid, weightless, irrotational; jet of width d, speed U along -y onto
+    the plate y = 0; Taylor 1966, Milne-Thomson). Hodograph: on the half flow x > 0 let
+    Omega = (u - i v)/U = (dw/dz)/U, w = phi + i psi. Its boundaries become straight or circular
+    in the Omega plane: the centre streamline (u = 0, 0 <= -v <= U) is the segment [0, i], the
+    plate (v = 0, 0 <= u <= U) the real segment [0, 1], and the free streamline, at atmospheric
+    pressure and hence at speed U (Bernoulli), the arc |Omega| = 1 from i (incoming jet) to 1
+    (wall jet). So the half flow is the quarter unit disk, stagnation point at Omega = 0. In the
+    w plane it is the strip 0 < psi < U d/2 (psi = 0 on centre line and plate), with the two
+    jets at its ends. w = (U d/pi) ln[(1 + Omega^2)/(1 - Omega^2)] maps the quarter disk onto
+    that strip (Omega^2 opens it to a half disk, the Moebius factor makes that a quadrant, the
+    logarithm a strip; Omega = i and 1 go to the two ends). Then dz = dw/(U Omega) =
+    (4d/pi) dOmega/(1 - Omega^4), and with z = 0 at the stagnation point
+
+        z(Omega) = (2d/pi) [artanh(Omega) + arctan(Omega)]
+
+    (check: Re z -> d/2 up the free streamline, the jet half-width; Im z -> d/2 along the wall
+    jet, flux U d/2 at speed U). On the plate Omega = q/U is real in [0, 1), hence
+    x/d = (2/pi) [artanh(q/U) + arctan(q/U)] and Cp = 1 - (q/U)^2. Since
+    (1 - q^2) d(x/d)/dq = (4/pi)/(1 + q^2), the integral of Cp d(x/d) over the plate is
+    2 (4/pi) arctan(1) = 2: the plate force rho U^2 d is the jet's momentum flux.
+
+    Numerics: x(q) is inverted in the rapidity s = artanh(q/U), x/d = (2/pi)[s + arctan tanh s],
+    by monotone Newton (``_plate_rapidity``), and Cp = sech^2 s = 4 e^-2s/(1 + e^-2s)^2; no
+    cancellation, overflow or NaN where q/U rounds to 1 (tested to |x/d| = 1e3).
+    """
+    _, s = _rapidity_at(x_over_d)
+    e = np.exp(-2.0 * s)
+    return 4.0 * e / (1.0 + e) ** 2
+
+
+def oblique_jet_flux_split(theta: float) -> tuple[float, float]:
+    """Fractions of a 2-D jet's mass flux leaving along the plate, ((1 + cos theta)/2, (1 - cos theta)/2).
+
+    ``theta`` (radians, in [0, pi]) is the angle between the jet's velocity and the plate's +x
+    direction, so the jet's tangential velocity component U cos(theta) points to +x for
+    theta < pi/2. The first fraction goes to +x, the second to -x: the larger one goes the way
+    the tangential component points. Free-streamline momentum balance (Milne-Thomson; Taylor
+    1966): both sheets leave at speed U (Bernoulli, atmospheric pressure), the inviscid plate
+    takes no tangential force, so Q1 + Q2 = Q and U Q1 - U Q2 = U Q cos(theta). theta = pi/2
+    gives (0.5, 0.5); theta -> 0 gives (1, 0).
+    """
+    theta = float(theta)
+    if not 0.0 <= theta <= math.pi:
+        raise ValueError(f"theta must lie in [0, pi] radians, got {theta!r}")
+    c = math.cos(theta)
+    return 0.5 * (1.0 + c), 0.5 * (1.0 - c)
+
+
+def jet_plate_force_theory(rho: float, U: float, d: float) -> float:
+    """Force per unit span rho U^2 d of a 2-D jet (density rho, speed U, width d) normal to a plate.
+
+    The jet's momentum flux; equal to the integral of the free-streamline plate pressure
+    (rho U^2/2) d times the integral of Cp d(x/d), which is 2.
+    """
+    rho, U, d = float(rho), float(U), float(d)
+    if not (math.isfinite(rho) and math.isfinite(U) and math.isfinite(d)) or rho <= 0 or d <= 0:
+        raise ValueError(f"need finite rho > 0, U and d > 0, got rho={rho!r}, U={U!r}, d={d!r}")
+    return rho * U * U * d
+
+
+def cp_rms_error(x_over_d: ArrayLike, cp: ArrayLike, window: float = 2.5) -> float:
+    """RMS of ``cp`` minus :func:`free_streamline_jet_cp` over the points with |x/d| <= ``window``.
+
+    Points where x/d or cp is NaN (or inf) are ignored; raises ValueError when no finite point
+    lies in the window.
+    """
+    x, c = np.broadcast_arrays(np.asarray(x_over_d, dtype=float), np.asarray(cp, dtype=float))
+    ok = np.isfinite(x) & np.isfinite(c) & (np.abs(x) <= window)
+    if not ok.any():
+        raise ValueError(f"cp_rms_error: no finite (x/d, cp) point with |x/d| <= {window}")
+    diff = c[ok] - free_streamline_jet_cp(x[ok])
+    return float(np.sqrt(np.mean(diff * diff)))

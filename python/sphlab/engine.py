@@ -8,8 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from sphlab.errors import SceneError
-from sphlab.scene import (ArtificialViscosity, ConstantVelocity, ElevationProbes, LaminarViscosity, LayerForce,
-                          Oscillation, PointProbes, Rotation, Scene, TabulatedMotion)
+from sphlab.open_boundaries import buffer_box, inflow_particles
+from sphlab.scene import (ArtificialViscosity, ConstantVelocity, ElevationProbes, Inlet, LaminarViscosity, LayerForce,
+                          Oscillation, PointProbes, Rotation, Scene, TabulatedMotion, face_axis)
 
 # libgomp's default spin-wait (300k spins) collapses throughput when another process holds a
 # core, while a passive wait costs ~0.1 ms per parallel region on this VM. A short spin is the
@@ -19,7 +20,8 @@ if "OMP_WAIT_POLICY" not in os.environ:  # an explicit wait policy is the user's
 
 from sphlab import _engine  # noqa: E402
 
-FLUID, FIXED_BOUNDARY, MOVING_BOUNDARY = 0, 1, 2
+FLUID, FIXED_BOUNDARY, MOVING_BOUNDARY, INFLOW, OUTFLOW = 0, 1, 2, 3, 4
+KIND_NAMES = "0 fluid, 1 fixed boundary, 2 moving boundary, 3 inflow buffer, 4 outflow buffer"
 
 
 @dataclass
@@ -88,6 +90,32 @@ def density_from_pressure(scene: Scene, pressure: np.ndarray) -> np.ndarray:
     return p.reference_density * ((pressure - p.background_pressure) / b + 1.0) ** (1.0 / p.gamma)
 
 
+def _inlet_density(scene: Scene, inlet: Inlet) -> float:
+    return float(inlet.density) if inlet.density is not None else scene.physics.reference_density
+
+
+def _zone(scene: Scene, boundary):
+    """The engine's description of an Inlet/Outlet."""
+    dim = scene.dimension
+    zone = _engine.OpenBoundaryZone2D() if dim == 2 else _engine.OpenBoundaryZone3D()
+    axis, outward = face_axis(boundary.face, dim)
+    lo, hi = buffer_box(scene, boundary)
+    zone.name = boundary.name
+    zone.axis, zone.outward = axis, outward
+    zone.threshold = float(boundary.position)
+    zone.breadth = scene.buffer_breadth(boundary)
+    zone.lower, zone.upper = lo, hi
+    if isinstance(boundary, Inlet):
+        zone.type = _engine.OpenBoundaryType.inlet
+        zone.density = _inlet_density(scene, boundary)
+        zone.inlet_density = getattr(_engine.InletDensity, boundary.density_mode)
+    else:
+        zone.type = _engine.OpenBoundaryType.outlet
+        zone.outlet_mode = getattr(_engine.OutletMode, boundary.mode)
+        zone.density = float(density_from_pressure(scene, np.asarray(float(boundary.pressure))))
+    return zone
+
+
 def make_config(scene: Scene, threads: int):
     dim = scene.dimension
     p = scene.physics
@@ -113,6 +141,7 @@ def make_config(scene: Scene, threads: int):
         cfg.viscosity = _engine.ViscosityType.none
     cfg.density_diffusion = p.density_diffusion is not None and p.density_diffusion > 0  # delta = 0 likewise
     cfg.delta = p.density_diffusion or 0.0
+    cfg.wall_density_diffusion = bool(p.wall_density_diffusion)
     cfg.diffusion_hydrostatic_correction = p.density_diffusion_model == "fourtakas"
     cfg.shifting = p.shifting is not None
     if p.shifting is not None:
@@ -159,6 +188,16 @@ def build_simulation(scene: Scene, threads: int | None = None) -> EngineHandle:
         vel.append(np.zeros_like(pts))
         kind.append(np.full(len(pts), FIXED_BOUNDARY if b.motion is None else MOVING_BOUNDARY, np.uint8))
         body.append(np.full(len(pts), k, np.int32))
+    n_regular = sum(len(p) for p in pos)
+    inflow_density = []
+    for b in scene.open_boundaries:
+        if isinstance(b, Inlet):
+            pts, v = inflow_particles(scene, b)
+            pos.append(pts)
+            vel.append(v)
+            kind.append(np.full(len(pts), INFLOW, np.uint8))
+            body.append(np.full(len(pts), -1, np.int32))
+            inflow_density.append(np.full(len(pts), _inlet_density(scene, b)))
     position = np.ascontiguousarray(np.concatenate(pos))
     density = initial_density(scene, position[:, -1])
     start = 0
@@ -166,10 +205,16 @@ def build_simulation(scene: Scene, threads: int | None = None) -> EngineHandle:
         if f.pressure is not None:
             density[start:start + len(f.points)] = density_from_pressure(scene, np.asarray(f.pressure, float))
         start += len(f.points)
+    if inflow_density:
+        density[n_regular:] = np.concatenate(inflow_density)
+    masses = np.full(len(position), mass)
+    masses[n_regular:] = density[n_regular:] * scene.particle_spacing ** dim  # volume dx^Dim at the inlet density
     sim_cls = _engine.Simulation2D if dim == 2 else _engine.Simulation3D
     try:
         sim = sim_cls(make_config(scene, threads), position, np.ascontiguousarray(np.concatenate(vel)), density,
-                      np.full(len(position), mass), np.concatenate(kind), np.concatenate(body), bodies)
+                      masses, np.concatenate(kind), np.concatenate(body), bodies)
+        for b in scene.open_boundaries:
+            sim.add_open_boundary(_zone(scene, b))
     except ValueError as err:  # e.g. a physics combination outside the dispatch table
         raise SceneError(f"physics: {err}") from err
 

@@ -14,8 +14,8 @@ import numpy as np
 import xarray as xr
 from tqdm.auto import tqdm
 
-from sphlab.engine import EngineHandle, build_simulation
-from sphlab.errors import BlowUpError
+from sphlab.engine import KIND_NAMES, EngineHandle, build_simulation
+from sphlab.errors import BlowUpError, SceneError
 from sphlab.provenance import provenance_attrs
 from sphlab.scene import ElevationProbes, LayerForce, PointProbes, Scene
 
@@ -33,6 +33,24 @@ def snapshot(handle: EngineHandle) -> dict[str, np.ndarray]:
     f = handle.simulation.fields()
     order = np.argsort(f["particle_id"], kind="stable")
     return {k: np.array(v[order]) for k, v in f.items()}
+
+
+_PAD = {"kind": 255, "body_id": -1, "particle_id": -1}
+
+
+def _stack_snapshots(snaps: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """Stacks snapshots along a new first axis; with open boundaries the particle count varies,
+    so shorter snapshots are padded (NaN, kind -1, ids -1) to the longest."""
+    n = max(len(s["particle_id"]) for s in snaps)
+    out = {}
+    for key in snaps[0]:
+        first = snaps[0][key]
+        fill = _PAD.get(key, np.nan)
+        arr = np.full((len(snaps), n) + first.shape[1:], fill, dtype=first.dtype)
+        for k, s in enumerate(snaps):
+            arr[k, :len(s[key])] = s[key]
+        out[key] = arr
+    return out
 
 
 class _Recorder:
@@ -105,6 +123,17 @@ class _Recorder:
         ds["kinetic_energy"] = _var("time", self._cat(d, "kinetic_energy"), "J", "fluid kinetic energy")
         ds["max_density_deviation"] = _var("time", self._cat(d, "max_density_deviation"), "1",
                                            "max |rho/rho0 - 1| over fluid particles")
+        if scene.open_boundaries:
+            ds = ds.assign_coords(open_boundary=[b.name for b in scene.open_boundaries])
+            ds["particle_count"] = _var("time", self._cat(d, "particle_count"), "1",
+                                        "number of particles of every kind")
+            ob = ("time", "open_boundary")
+            ds["open_mass_in"] = _var(ob, self._cat(d, "open_mass_in"), "kg (per m in 2-D)",
+                                      "fluid mass that entered the fluid domain through the boundary since t = 0")
+            ds["open_mass_out"] = _var(ob, self._cat(d, "open_mass_out"), "kg (per m in 2-D)",
+                                       "fluid mass that left the fluid domain through the boundary since t = 0")
+            ds["open_created"] = _var(ob, self._cat(d, "open_created"), "1", "particles inserted since t = 0")
+            ds["open_deleted"] = _var(ob, self._cat(d, "open_deleted"), "1", "particles deleted since t = 0")
         for probe in scene.probes:
             chunks = self.probes.get(probe.name, [])
             if not chunks:
@@ -147,17 +176,21 @@ class _Recorder:
         if self.snapshots:
             ds = ds.assign_coords(snapshot_time=_var("snapshot_time", [t for t, _ in self.snapshots], "s",
                                                      "time of particle snapshot"))
-            stack = {k: np.stack([s[k] for _, s in self.snapshots]) for k in self.snapshots[0][1]}
+            stack = _stack_snapshots([s for _, s in self.snapshots])
             spec = {"position": ("m", "particle position"), "velocity": ("m s-1", "particle velocity"),
                     "density": ("kg m-3", "particle density"), "pressure": ("Pa", "particle pressure")}
             for name, (units, long_name) in spec.items():
                 dims = ("snapshot_time", "particle", "xyz") if stack[name].ndim == 3 else ("snapshot_time", "particle")
                 ds[name] = _var(dims, stack[name], units, long_name)
             ds["kind"] = _var(("snapshot_time", "particle"), stack["kind"].astype(np.int8), "1",
-                              "0 fluid, 1 fixed boundary, 2 moving boundary")
+                              KIND_NAMES + ", -1 padding (fewer particles at that time)")
             ds["body_id"] = _var(("snapshot_time", "particle"), stack["body_id"], "1", "body index, -1 none")
             ds["particle_id"] = _var(("snapshot_time", "particle"), stack["particle_id"], "1", "particle identity")
-            ds["mass"] = _var("particle", stack["mass"][0], "kg", "particle mass")
+            same = all(np.array_equal(stack["particle_id"][0], ids) for ids in stack["particle_id"][1:])
+            if same:
+                ds["mass"] = _var("particle", stack["mass"][0], "kg", "particle mass")
+            else:  # open boundaries: particles come and go
+                ds["mass"] = _var(("snapshot_time", "particle"), stack["mass"], "kg", "particle mass")
         steps = int(sim.step)
         n = len(sim.fields()["position"])
         timings = sim.timings()
@@ -191,6 +224,9 @@ def run(scene: Scene, threads: int | None = None, progress: bool = True, checkpo
     """
     from sphlab import checkpoint as ckpt
 
+    if scene.open_boundaries and (checkpoint_every or resume_from is not None):
+        raise SceneError("checkpoint_every/resume_from: checkpoints do not support open boundaries yet (the "
+                         "particle count and the inlet counters are not saved); run without checkpoints")
     handle = build_simulation(scene, threads)
     sim = handle.simulation
     rec = _Recorder(handle)

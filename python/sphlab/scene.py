@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal, Sequence
+from typing import Callable, Literal, Sequence
 
 import numpy as np
 
@@ -99,6 +99,69 @@ class Body:
 
 
 # ---------------------------------------------------------------------------------------------
+# Open boundaries (thesis Sec. 6.1)
+
+FACES = ("-x", "+x", "-y", "+y", "-z", "+z")
+
+
+@dataclass
+class Inlet:
+    """An inflow buffer on a planar face of the fluid domain.
+
+    ``face`` names the outward normal of the fluid domain there ("+z": the inlet is on top and the
+    fluid enters downwards); ``position`` is the threshold coordinate along that axis; the buffer
+    spans ``breadth`` (default: the smallest whole number of particle layers beyond the kernel
+    support) outwards and ``lower``/``upper`` across (one entry per transverse axis, in axis
+    order). ``velocity`` is the inflow speed (m/s, > 0, into the domain): a number, or a function
+    of the buffer positions (N, Dim) returning N speeds (a profile). ``density`` is prescribed
+    (default: the reference density) and, with ``density_mode``, held ("prescribed"), evolved by
+    the inflow-fluid/inflow-solid continuity interactions of Fig. 6.2 ("continuity") or
+    extrapolated from the interior ("extrapolated").
+    """
+
+    name: str
+    face: str
+    position: float
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    velocity: float | Callable[[np.ndarray], np.ndarray]
+    density: float | None = None
+    density_mode: Literal["prescribed", "continuity", "extrapolated"] = "prescribed"
+    breadth: float | None = None
+
+
+@dataclass
+class Outlet:
+    """An outflow boundary on a planar face (conventions as :class:`Inlet`).
+
+    ``mode`` "remove": fluid crossing the threshold leaves the simulation (the thesis' true
+    outlet); "extrapolate": it stays in the buffer as outflow particles with the velocity
+    extrapolated from the interior and the outlet ``pressure`` (Pa, default 0: ambient) until it
+    leaves the buffer (Lastiwka et al. 2009; Federico et al. 2012).
+    """
+
+    name: str
+    face: str
+    position: float
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    mode: Literal["remove", "extrapolate"] = "remove"
+    pressure: float = 0.0
+    breadth: float | None = None
+
+
+OpenBoundary = Inlet | Outlet
+
+
+def face_axis(face: str, dim: int) -> tuple[int, int]:
+    """(axis index, outward sign) of a face name such as "+x" or "-z"."""
+    names = "xz" if dim == 2 else "xyz"
+    if not isinstance(face, str) or len(face) != 2 or face[0] not in "+-" or face[1] not in names:
+        raise SceneError(f"face: expected one of {[s + a for a in names for s in '-+']}, got {face!r}")
+    return names.index(face[1]), (1 if face[0] == "+" else -1)
+
+
+# ---------------------------------------------------------------------------------------------
 # Physics options
 
 
@@ -152,6 +215,10 @@ class Physics:
     # "fourtakas" (default, as DualSPHysics since v5) subtracts the hydrostatic density difference
     # so a still column is not diffused; "molteni" is Eq. 2.37 exactly (drifts in still water).
     density_diffusion_model: Literal["fourtakas", "molteni"] = "fourtakas"
+    # Apply the diffusion term also to wall particles from their fluid neighbours, so a wall
+    # compressed by an impact relaxes to the adjacent fluid's density instead of keeping the
+    # overpressure (dynamic boundaries otherwise only follow the continuity equation).
+    wall_density_diffusion: bool = False
     shifting: Shifting | None = None
     kernel: Literal["wendland", "cubic_spline"] = "wendland"
     integrator: Literal["symplectic", "verlet"] = "symplectic"
@@ -245,6 +312,7 @@ class Scene:
     walls: list[Wall] = field(default_factory=list)
     bodies: list[Body] = field(default_factory=list)
     probes: list[Probe] = field(default_factory=list)
+    open_boundaries: list[OpenBoundary] = field(default_factory=list)
     output: Output = field(default_factory=Output)
     smoothing_length_factor: float = 1.5  # h = factor * dx; 1.5 keeps the lattice gradient moment within 0.3 % of 1
     hydrostatic_surface: float | None = None  # initialise density to rho g (surface - z) below it
@@ -257,6 +325,14 @@ class Scene:
     @property
     def smoothing_length(self) -> float:
         return self.smoothing_length_factor * self.particle_spacing
+
+    def buffer_breadth(self, boundary: OpenBoundary) -> float:
+        """The breadth of an open boundary's buffer: as given, or the smallest whole number of
+        particle layers strictly beyond the kernel support (the thesis' 2h + epsilon)."""
+        if boundary.breadth is not None:
+            return float(boundary.breadth)
+        layers = math.floor(2.0 * self.smoothing_length / self.particle_spacing + 1e-9) + 1
+        return layers * self.particle_spacing
 
     def validate(self) -> None:
         """Raise :class:`SceneError` for the first problem found."""

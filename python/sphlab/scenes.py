@@ -8,7 +8,8 @@ import math
 import numpy as np
 
 from sphlab import geometry
-from sphlab.scene import (Domain, Fluid, LaminarViscosity, Output, Physics, Scene, Shifting, SoundSpeed, Wall)
+from sphlab.scene import (Domain, Fluid, Inlet, LaminarViscosity, Outlet, Output, Physics, Scene, Shifting, SoundSpeed,
+                          Wall)
 
 G = 9.81
 
@@ -45,4 +46,37 @@ def taylor_green(nx: int, end_time: float = 0.5, reynolds: float = 100.0, shifti
                         shifting=Shifting(coefficient=shifting)),
         end_time=end_time, fluids=[Fluid(pts, velocity=u, pressure=p)],
         output=Output(diagnostics_interval=0.01, snapshot_times=[end_time]),
+    )
+
+
+def open_channel(dx: float = 0.02, length: float = 0.6, height: float = 0.2, speed: float = 1.0,
+                 end_time: float = 1.0, walls: bool = False, outlet_mode: str = "remove",
+                 inlet_density: str = "prescribed", prefill: bool = True, dim: int = 2) -> Scene:
+    """Uniform flow at ``speed`` through a channel with an inlet at x = 0 and an outlet at
+    x = length, no gravity. Without ``walls`` the cross-stream axes are periodic (an exactly
+    uniform stream); with them the channel has dynamic-boundary walls top and bottom (2-D only)."""
+    h = 1.5 * dx
+    layers = geometry.wall_layers(dx, h)
+    breadth = (math.floor(2 * h / dx + 1e-9) + 1) * dx
+    pad = layers * dx if walls else 0.0
+    lower = (-breadth,) + (0.0,) * (dim - 2) + (-pad,)
+    upper = (length + breadth,) + (height,) * (dim - 2) + (height + pad,)
+    across = ((0.0,) * (dim - 1), (height,) * (dim - 1))
+    fluid = geometry.box((0.0,) * dim, (length,) + (height,) * (dim - 1), dx) if prefill else np.zeros((0, dim))
+    wall_list = []
+    if walls:
+        if dim != 2:
+            raise ValueError("open_channel: walls are available in 2-D only")
+        bottom = geometry.box((-breadth, -pad), (length + breadth, 0.0), dx)
+        wall_list = [Wall(np.concatenate([bottom, bottom + [0.0, height + pad]]))]
+    g = (0.0,) * dim
+    return Scene(
+        name="open_channel", particle_spacing=dx,
+        domain=Domain(lower, upper, None if walls else (False,) + (True,) * (dim - 1)),
+        physics=Physics(sound_speed=SoundSpeed(speed), gravity=g), end_time=end_time,
+        fluids=[Fluid(fluid, velocity=(speed,) + (0.0,) * (dim - 1))] if len(fluid) else [],
+        walls=wall_list,
+        open_boundaries=[Inlet("inlet", "-x", 0.0, *across, velocity=speed, density_mode=inlet_density),
+                         Outlet("outlet", "+x", length, *across, mode=outlet_mode)],
+        output=Output(diagnostics_interval=end_time / 100),
     )

@@ -36,6 +36,7 @@ struct SimConfig {
     Real kinematic_viscosity = 0.0;    // Eq. 2.46 (m^2/s)
     bool density_diffusion = true;     // Eq. 2.37
     Real delta = 0.1;
+    bool wall_density_diffusion = false;  // Eq. 2.37 also from fluid to wall particles (relaxes impact overpressure)
     bool diffusion_hydrostatic_correction = true;  // Fourtakas et al. (2019); false: Eq. 2.37 as written
     bool shifting = false;             // Lind et al. (2012) / Skillen et al. (2013) particle shifting
     Real shifting_coefficient = 2.0;   // A in dr = -A h |u| dt grad C

@@ -66,6 +66,33 @@ struct ParticleSet {
         });
     }
 
+    // Capacity for n particles in every array and scratch buffer, so that open boundaries can
+    // add particles without reallocating (views handed to Python stay backed by live memory).
+    void reserve(std::size_t n) {
+        for_each_array([n](auto& a) { a.reserve(n); });
+        scratch_vec_.reserve(n); scratch_real_.reserve(n); scratch_u8_.reserve(n);
+        scratch_i32_.reserve(n); scratch_i64_.reserve(n);
+    }
+
+    // Appends a copy of particle i (all arrays); returns the new index.
+    std::size_t append_copy(std::size_t i) {
+        for_each_array([i](auto& a) {
+            const auto value = a[i];  // copy first: push_back may reallocate
+            a.push_back(value);
+        });
+        return size() - 1;
+    }
+
+    // Removes particle i by moving the last particle into its slot: O(1), order not kept
+    // (the next cell sort restores locality).
+    void erase_unordered(std::size_t i) {
+        const std::size_t last = size() - 1;
+        for_each_array([i, last](auto& a) {
+            if (i != last) a[i] = a[last];
+            a.pop_back();
+        });
+    }
+
     // Reorders the persistent arrays so that new index k holds old particle order[k]. Scratch
     // buffers are kept between calls, so a step allocates nothing.
     void permute(const std::vector<std::uint32_t>& order) {

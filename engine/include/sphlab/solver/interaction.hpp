@@ -22,6 +22,7 @@ struct InteractionParams {
     Real alpha = 0.0;          // Eq. 2.36
     Real nu = 0.0;             // Eq. 2.46
     Real delta = 0.0;          // Eq. 2.37
+    bool wall_density_diffusion = false;  // also diffuse wall density towards the adjacent fluid
     Vec<Dim> hydrostatic_density_gradient = Vec<Dim>::Zero();  // rho0 g / c^2 (Fourtakas), or zero (Eq. 2.37)
     Real shifting_anticlump = 0.0;   // R in grad C = sum (1 + R (W/W(dx))^4) V grad W (Sun et al. 2017)
     Real particle_spacing = 1.0;
@@ -32,8 +33,8 @@ template <int Dim>
 using InteractionFn = void (*)(ParticleSet<Dim>&, const CellList<Dim>&, const InteractionParams<Dim>&);
 
 // Fluid particles get the full right-hand side of Eq. 2.37 and Eq. 2.26/2.36/2.46 plus gravity.
-// Boundary particles (dynamic boundaries, Sec. 2.5.1) get the continuity rate from fluid
-// neighbours; those belonging to a body also get the fluid force per unit mass, so that the body
+// Boundary particles (dynamic boundaries, Sec. 2.5.1) and buffer particles of open boundaries
+// (Sec. 6.1) get the continuity rate from fluid neighbours (inflow particles also from walls); those belonging to a body also get the fluid force per unit mass, so that the body
 // force is the exact opposite of what the body exerts on the fluid.
 template <int Dim, class Kernel, class F>
 void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, const InteractionParams<Dim>& prm) {
@@ -75,7 +76,8 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
 
         cells.for_each_neighbour_of(static_cast<std::uint32_t>(i), pos, [&](std::uint32_t j, const Vec<Dim>& dx, Real r2) {
             const bool fluid_j = is_fluid(kind[j]);
-            if (!fluid_i && !fluid_j) return;  // boundaries see only fluid
+            // Walls and buffers see only fluid; inflow particles also see walls (Fig. 6.2).
+            if (!fluid_i && !fluid_j && !(is_inflow(kind[i]) && is_wall(kind[j]))) return;
             const Vec<Dim> grad_w = dx * kernel.gradient_factor(std::sqrt(r2));
             const Vec<Dim> u_ij = v_i - vel[j];
             const Real m_j = mass[j];
@@ -83,7 +85,7 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
             drho += continuity_rate<Dim>(m_j, u_ij, grad_w);
             visc_rate = std::max(visc_rate, u_dot_x / (r2 + eta2));
             if constexpr (F::density_diffusion) {
-                if (fluid_i && fluid_j)
+                if (fluid_j && (fluid_i || (prm.wall_density_diffusion && is_wall(kind[i]))))
                     drho += density_diffusion_rate(two_delta_h_c, m_j, rho_i, rho[j],
                                                    prm.hydrostatic_density_gradient.dot(dx), dx.dot(grad_w), r2, eta2);
             }

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "sphlab/bodies/motion.hpp"
+#include "sphlab/boundaries/open_boundary.hpp"
 #include "sphlab/core/config.hpp"
 #include "sphlab/core/particles.hpp"
 #include "sphlab/equations/equation_of_state.hpp"
@@ -39,8 +40,11 @@ struct DiagnosticSeries {
     Real interval = 0.0;
     Real next_time = 0.0;
     std::vector<Real> time, dt, total_mass, kinetic_energy, max_density_deviation;
-    std::vector<std::int64_t> step, fluid_count;
+    std::vector<std::int64_t> step, fluid_count, particle_count;
     std::vector<Real> momentum;  // [sample][Dim]
+    // Open-boundary totals since t = 0, [sample][zone] (empty without open boundaries).
+    std::vector<Real> open_mass_in, open_mass_out;
+    std::vector<std::int64_t> open_created, open_deleted;
 };
 
 // Raised (as sphlab.errors.BlowUpError in Python) when the state becomes unphysical: `time` is
@@ -74,6 +78,9 @@ public:
     void add_point_probes(PointProbeGroup<Dim> group);
     void add_elevation_probes(ElevationProbeGroup<Dim> group);
     void add_layer_force(LayerForceGroup<Dim> group);
+    // Adds an inlet or outlet (Sec. 6.1); its buffer particles must already be in the particle set.
+    void add_open_boundary(const OpenBoundaryZone<Dim>& zone);
+    OpenBoundaries<Dim>& open_boundaries() { return open_; }
     void set_diagnostics_interval(Real interval);
     std::vector<PointProbeGroup<Dim>>& point_probes() { return point_probes_; }
     std::vector<ElevationProbeGroup<Dim>>& elevation_probes() { return elevation_probes_; }
@@ -82,7 +89,7 @@ public:
     DiagnosticSeries<Dim>& diagnostic_series() { return diagnostic_series_; }
 
     // Wall-clock seconds spent per phase since construction.
-    struct Timings { double sort = 0, interaction = 0, integration = 0, probes = 0; } timings;
+    struct Timings { double sort = 0, interaction = 0, integration = 0, probes = 0, open_boundaries = 0; } timings;
 
     // Re-evaluates pressure from density (after density was edited from Python).
     void refresh_pressure();
@@ -112,6 +119,8 @@ private:
     void sample(bool force);
     void restore_start_state();
     void apply_shifting(Real dt);
+    void update_open_boundaries();
+    void extrapolate_buffers();
 
     SimConfig<Dim> config_;
     ParticleSet<Dim> ps_;
@@ -120,6 +129,7 @@ private:
     InteractionParams<Dim> params_;
     InteractionFn<Dim> interaction_ = nullptr;
     CellList<Dim> cells_;
+    OpenBoundaries<Dim> open_;
     std::vector<std::uint32_t> order_;
     bool any_moving_ = false;
     Real time_ = 0.0;
