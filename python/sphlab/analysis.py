@@ -247,3 +247,47 @@ def cp_rms_error(x_over_d: ArrayLike, cp: ArrayLike, window: float = 2.5) -> flo
         raise ValueError(f"cp_rms_error: no finite (x/d, cp) point with |x/d| <= {window}")
     diff = c[ok] - free_streamline_jet_cp(x[ok])
     return float(np.sqrt(np.mean(diff * diff)))
+
+
+def steady_window(t: np.ndarray, signal: np.ndarray, block: float, rel_tol: float = 0.02,
+                  min_blocks: int = 3) -> tuple[float, float, bool]:
+    """The steady tail of ``signal``: split [t0, t_end] into blocks of length ``block`` from the
+    end; the window starts at the earliest block from which every later block mean lies within
+    ``rel_tol`` of the tail's mean (taken over the last ``min_blocks`` blocks). Returns (start,
+    end, steady); steady is False (and the window the last ``min_blocks`` blocks) when even those
+    blocks disagree."""
+    t, signal = np.asarray(t, float), np.asarray(signal, float)
+    ok = np.isfinite(signal)
+    t, signal = t[ok], signal[ok]
+    end = float(t[-1])
+    n = int(np.floor((end - t[0]) / block))
+    if n < min_blocks:
+        return float(t[0]), end, False
+    edges = end - block * np.arange(n + 1)  # descending
+    means = np.array([signal[(t > edges[k + 1]) & (t <= edges[k])].mean() for k in range(n)])
+    ref = means[:min_blocks].mean()
+    scale = max(abs(ref), 1e-300)
+    if np.any(np.abs(means[:min_blocks] - ref) > rel_tol * scale):
+        return float(edges[min_blocks]), end, False
+    k = min_blocks
+    while k < n and abs(means[k] - ref) <= rel_tol * scale:
+        k += 1
+    return float(edges[k]), end, True
+
+
+def bin_to_grid(points: np.ndarray, values: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                cell: float) -> tuple[list[np.ndarray], np.ndarray]:
+    """Mean of ``values`` of the points in each cell of a regular grid over [lower, upper]
+    (NaN in empty cells). Returns (cell-centre coordinates per axis, grid indexed [axis0, axis1, ...])."""
+    points, values = np.asarray(points, float), np.asarray(values, float)
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    shape = np.maximum(1, np.round((upper - lower) / cell).astype(int))
+    centres = [lower[a] + cell * (np.arange(shape[a]) + 0.5) for a in range(len(shape))]
+    idx = np.floor((points - lower) / cell).astype(int)
+    keep = np.all((idx >= 0) & (idx < shape), axis=1) & np.isfinite(values)
+    flat = np.ravel_multi_index(tuple(idx[keep].T), tuple(shape))
+    total = np.bincount(flat, weights=values[keep], minlength=int(np.prod(shape)))
+    count = np.bincount(flat, minlength=int(np.prod(shape)))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        grid = np.where(count > 0, total / np.maximum(count, 1), np.nan)
+    return centres, grid.reshape(tuple(shape))

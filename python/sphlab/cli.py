@@ -47,13 +47,16 @@ def _print_comparison(comp, out: str, name: str) -> None:
 def _cmd_study(args) -> int:
     from sphlab import study
 
-    sweeps = getattr(study.load(args.name), "SWEEPS", {})
-    if args.scheduler and args.preset not in sweeps:
+    overrides = _overrides(args.set)
+    if args.case is not None:
+        overrides["case"] = args.case
+    axes = study.sweep_axes(study.load(args.name), args.preset, overrides)
+    if args.scheduler and not axes:
         print(f"sphlab study: {args.name!r} preset {args.preset!r} defines no sweep; --scheduler runs sweeps "
               "(use 'sphlab sweep NAME --axis KEY=V1,V2 --scheduler ADDRESS')", file=sys.stderr)
         return 2
     results = study.run_study(args.name, args.preset, args.out, threads=args.threads,
-                              overrides=_overrides(args.set), progress=not args.no_progress, force=args.force,
+                              overrides=overrides, progress=not args.no_progress, force=args.force,
                               scheduler=args.scheduler, checkpoint_every=args.checkpoint_every)
     _print_comparison(results["comparison"], args.out, args.name)
     return 0
@@ -155,6 +158,7 @@ def _run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--threads", type=int, default=None, help="engine threads (per case in a sweep)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a preset parameter (JSON value)")
+    p.add_argument("--case", default=None, help="shorthand for --set case=CASE (studies with several cases, e.g. jet)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="an existing dask scheduler")
     p.add_argument("--checkpoint-every", type=float, default=None, metavar="T",
                    help="write OUT/NAME/checkpoint.nc every T simulated seconds (resume with 'sphlab resume')")

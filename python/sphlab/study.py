@@ -78,6 +78,15 @@ def parameters(study: ModuleType, preset: str, overrides: dict[str, Any] | None 
     return params
 
 
+def sweep_axes(study: ModuleType, preset: str, overrides: dict[str, Any] | None = None) -> dict[str, list] | None:
+    """The axes a preset sweeps: the study's ``sweep_axes(preset, params)`` if it defines one
+    (the axes may depend on a parameter such as the case), else ``SWEEPS[preset]``."""
+    if hasattr(study, "sweep_axes"):
+        params = {**getattr(study, "DEFAULTS", {}), **study.PRESETS.get(preset, {}), **(overrides or {})}
+        return study.sweep_axes(preset, params)
+    return getattr(study, "SWEEPS", {}).get(preset)
+
+
 def load_references(study: ModuleType, name: str) -> dict[str, xr.Dataset]:
     return {ref: reference.load(name, ref) for ref in study.REFERENCES}
 
@@ -92,7 +101,7 @@ def run_study(name: str, preset: str = "quick", out: str | Path = "results", thr
     (:func:`run_grid`), on ``scheduler`` if given.
     """
     study = load(name)
-    axes = getattr(study, "SWEEPS", {}).get(preset)
+    axes = sweep_axes(study, preset, overrides)
     if axes:
         return run_grid(name, preset, out, axes, overrides, scheduler=scheduler, threads=threads,
                         progress=progress, force=force, make_figures=make_figures)

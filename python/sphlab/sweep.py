@@ -165,7 +165,9 @@ def _case_dataset(sweep: Sweep, case: dict[str, Any], case_dir: Path, rec: dict[
     if rec["status"] == "done":
         with _NETCDF_LOCK:
             derived, comp = io.read_dataset(case_dir / "derived.nc"), io.read_dataset(case_dir / "comparison.nc")
-        scalars = derived[[v for v in derived.data_vars if derived[v].ndim == 0]].reset_coords(drop=True)
+        # 0-d results, plus the profiles/fields the study lists in SWEEP_FIELDS (same grid in every case).
+        fields = [v for v in getattr(_study.load(sweep.study), "SWEEP_FIELDS", []) if v in derived]
+        scalars = derived[[v for v in derived.data_vars if derived[v].ndim == 0] + fields].reset_coords(drop=True)
         compared = comp[["ours", "passed"]].assign(passed=comp["passed"].astype(float).assign_attrs(
             long_name="abs_error <= tolerance (1 yes, 0 no, NaN failed case)", units="1"))
         ds = xr.merge([ds, scalars, compared], combine_attrs="override")
