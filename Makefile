@@ -8,7 +8,7 @@ SOURCES := $(shell find engine python studies reference_data -type f -not -name 
 PRESET ?= quick
 OUT ?= results
 
-.PHONY: install test study-% bench bench-engine bench-scaling bench-peers bench-accuracy stress figures report sanitize clean
+.PHONY: install test study-% bench bench-engine bench-scaling bench-open bench-peers bench-accuracy stress figures report sanitize clean
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -38,6 +38,11 @@ bench-engine: $(STAMP)
 bench-scaling: $(STAMP)
 	$(PY) -m sphlab.bench_scaling --out $(OUT)
 
+# Open-boundary bookkeeping share of the step time at 1e4 and 1e5 particles, against a periodic box
+# of the same particles ($(OUT)/bench/open_boundaries.{json,md}; thesis Table 6.2).
+bench-open: $(STAMP)
+	$(PY) -m sphlab.bench_open --out $(OUT)
+
 # PySPH lives in its own environment (.venv-peers, git-ignored), never a dependency of sphlab.
 PEER_VENV := .venv-peers
 $(PEER_VENV)/.pysph-installed:
@@ -49,7 +54,7 @@ $(PEER_VENV)/.pysph-installed:
 bench-peers: $(STAMP) $(PEER_VENV)/.pysph-installed
 	$(PY) -m sphlab.bench_peers --out $(OUT) --peer-venv $(PEER_VENV)
 
-bench: bench-engine bench-scaling bench-peers
+bench: bench-engine bench-scaling bench-open bench-peers
 
 # Stability suite: Courant sweeps, long runs, tension, high Re / impact, parameter extremes
 # ($(OUT)/stress/stress.nc and summary.md).
