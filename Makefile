@@ -8,7 +8,7 @@ SOURCES := $(shell find engine python studies reference_data -type f -not -name 
 PRESET ?= quick
 OUT ?= results
 
-.PHONY: install test study-% bench bench-engine bench-scaling bench-open bench-peers bench-accuracy stress figures report sanitize clean
+.PHONY: install test study-% study-jet-3d bench bench-engine bench-scaling bench-open bench-peers bench-dualsphysics bench-levers bench-accuracy stress figures report sanitize clean
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -28,11 +28,26 @@ test: $(STAMP)
 study-%: $(STAMP)
 	$(VENV)/bin/sphlab study $* --preset $(PRESET) --out $(OUT)
 
+# The 3-D square jets of Sec. 6.3.1, each in its own results folder (make study-jet is the 2-D sweep).
+study-jet-3d: $(STAMP)
+	$(VENV)/bin/sphlab study jet --case square-flat --preset $(PRESET) --out $(OUT)/jet-square-flat
+	$(VENV)/bin/sphlab study jet --case square-45 --preset $(PRESET) --out $(OUT)/jet-square-45
+
 bench-accuracy: $(STAMP)
 	$(PY) -m sphlab.accuracy --out $(OUT)
 
 bench-engine: $(STAMP)
 	$(PY) -m sphlab.bench --out $(OUT)
+
+# The matched DualSPHysics case (CaseDambreakVal2D, dp = 0.005 m, 0.03 s) at 1 and 2 threads against the
+# issue's DualSPHysics anchors ($(OUT)/bench/dualsphysics.{json,md}).
+bench-dualsphysics: $(STAMP)
+	$(PY) -m sphlab.bench --case dualsphysics --out $(OUT)
+
+# Engine levers one by one: build variants in /tmp/sphlab_levers (~1 min each, reused while the engine
+# is unchanged), then variant/default time ratios from one run ($(OUT)/bench/levers.{json,md}).
+bench-levers: $(STAMP)
+	$(PY) -m sphlab.bench_levers --vec-report --out $(OUT)
 
 # Cost per particle-step against N and threads, and the wait-policy check on a loaded machine.
 bench-scaling: $(STAMP)
@@ -54,7 +69,7 @@ $(PEER_VENV)/.pysph-installed:
 bench-peers: $(STAMP) $(PEER_VENV)/.pysph-installed
 	$(PY) -m sphlab.bench_peers --out $(OUT) --peer-venv $(PEER_VENV)
 
-bench: bench-engine bench-scaling bench-open bench-peers
+bench: bench-engine bench-dualsphysics bench-scaling bench-open bench-peers bench-levers
 
 # Stability suite: Courant sweeps, long runs, tension, high Re / impact, parameter extremes
 # ($(OUT)/stress/stress.nc and summary.md).

@@ -19,6 +19,13 @@ endif()
 message(STATUS "Eigen3 ${Eigen3_VERSION} from ${Eigen3_DIR}")
 
 set(SPHLAB_OPT_FLAGS -O3)
+# Extra flags for benchmark build variants only (python -m sphlab.bench_levers), e.g.
+# "-march=native" or "-DSPHLAB_INTERACTION_SCHEDULE=1"; empty (the default) builds the release engine.
+set(SPHLAB_EXTRA_FLAGS "" CACHE STRING "extra compiler flags of a benchmark build variant (default: none)")
+if(SPHLAB_EXTRA_FLAGS)
+  separate_arguments(SPHLAB_EXTRA_FLAG_LIST UNIX_COMMAND "${SPHLAB_EXTRA_FLAGS}")
+  list(APPEND SPHLAB_OPT_FLAGS ${SPHLAB_EXTRA_FLAG_LIST})
+endif()
 string(JOIN " " SPHLAB_FLAGS_STRING ${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} ${SPHLAB_OPT_FLAGS} ${OpenMP_CXX_FLAGS})
 
 pybind11_add_module(_engine

@@ -103,3 +103,17 @@ def test_bin_to_grid_means_per_cell():
     centres, grid = analysis.bin_to_grid(pts, np.array([1.0, 3.0, 5.0, 100.0]), [0, 0], [1, 1], 0.5)
     np.testing.assert_allclose(centres[0], [0.25, 0.75])
     assert grid[0, 0] == 2.0 and grid[1, 1] == 5.0 and np.isnan(grid[0, 1])  # the outside point is ignored
+
+
+def test_extrapolating_outlets_survive_splashes():
+    """Splash droplets reach the outlets first: extrapolating from a mirror point with almost no
+    fluid used to give NaN (kernel sum below 1e-12); such particles now keep their state."""
+    from sphlab.run import run
+
+    mod = study.load("jet")
+    params = study.parameters(mod, "smoke", {"outlet_mode": "extrapolate", "end_T": 6.0})
+    scene = mod.build(params)
+    scene.output.snapshot_times = []
+    ds = run(scene, progress=False)  # would raise BlowUpError on a NaN
+    assert float(ds.open_mass_out.sel(open_boundary=["left", "right"]).values[-1].sum()) > 0
+    assert np.isfinite(ds.kinetic_energy.values).all()

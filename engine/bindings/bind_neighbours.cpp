@@ -14,12 +14,17 @@ py::tuple pairs(const py::array_t<Real, py::array::c_style | py::array::forcecas
     cells.configure(Grid<Dim>::make(lower, upper, periodic, support));
     std::vector<std::uint32_t> order;
     cells.sort(pts, order);
+    // The points as the cell list expects them stored, and the original index of each.
     std::vector<Vec<Dim>> sorted(pts.size());
-    for (std::size_t k = 0; k < pts.size(); ++k) sorted[k] = pts[order[k]];
+    std::vector<std::uint32_t> original(pts.size());
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+        original[k] = CellList<Dim>::needs_permute ? order[k] : static_cast<std::uint32_t>(k);
+        sorted[k] = pts[original[k]];
+    }
     std::vector<std::int64_t> first, second;
     for (std::size_t k = 0; k < sorted.size(); ++k) {
         cells.for_each_neighbour(sorted[k], sorted, [&](std::uint32_t j, const Vec<Dim>&, Real) {
-            const std::int64_t a = order[k], b = order[j];
+            const std::int64_t a = original[k], b = original[j];
             if (a < b) { first.push_back(a); second.push_back(b); }
         });
     }

@@ -252,7 +252,7 @@ void Simulation<Dim>::sort_particles() {
     const double t0 = omp_get_wtime();
     wrap_periodic();
     cells_.sort(ps_.position, order_);
-    ps_.permute(order_);
+    if constexpr (CellList<Dim>::needs_permute) ps_.permute(order_);
     timings.sort += omp_get_wtime() - t0;
 }
 

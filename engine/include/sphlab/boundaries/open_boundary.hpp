@@ -102,6 +102,9 @@ private:
     std::vector<std::uint32_t> events_;
 };
 
+// Least fluid kernel sum (sum V W) at a mirror point to extrapolate from; 1 is a full support.
+inline constexpr Real kMinKernelSum = 0.1;
+
 template <int Dim>
 template <class Kernel>
 void OpenBoundaries<Dim>::extrapolate(ParticleSet<Dim>& ps, const CellList<Dim>& cells, const Kernel& kernel,
@@ -119,7 +122,9 @@ void OpenBoundaries<Dim>::extrapolate(ParticleSet<Dim>& ps, const CellList<Dim>&
         if (!outflow && zone.inlet_density != InletDensity::extrapolated) continue;
         Real values[point_probe_width<Dim>()];
         interpolate_point(ps, cells, kernel, zone.mirror(ps.position[i]), values);
-        if (!(values[2] > 0.0)) continue;  // no fluid near the mirror point: keep the old state
+        // Too little fluid near the mirror point (a splash, a drying film) to extrapolate from:
+        // keep the previous state. Below 1e-12 interpolate_point returns NaN values.
+        if (!(values[2] >= kMinKernelSum)) continue;
         if (outflow) {
             // Velocity from the interior, pressure held at the outlet's: extrapolating both would
             // leave the pressure level of the domain undetermined (it drifts and chokes the flow).

@@ -4,7 +4,15 @@
 // numbered with x fastest, so the three cells of a row in x form one contiguous range.
 // Periodic axes wrap with the minimum-image shift; they need at least 3 cells so that no
 // neighbour cell is visited twice.
+//
+// Benchmark build variant SPHLAB_CELL_INDEX_ONLY=1 (python -m sphlab.bench_levers): the particles
+// stay in storage order and the cell list holds their indices in cell order; every search goes
+// through that index (one indirection per candidate) and the caller does not permute.
 #pragma once
+
+#ifndef SPHLAB_CELL_INDEX_ONLY
+#define SPHLAB_CELL_INDEX_ONLY 0
+#endif
 
 #include <algorithm>
 #include <array>
@@ -101,9 +109,27 @@ public:
         cursor_.assign(cell_start_.begin(), cell_start_.end() - 1);
         order.resize(points.size());
         for (std::ptrdiff_t i = 0; i < n; ++i) order[cursor_[keys_[i]]++] = static_cast<std::uint32_t>(i);
+#if SPHLAB_CELL_INDEX_ONLY
+        index_ = order;
+        sorted_cell_.swap(keys_);  // the cell of each stored point, by storage index
+#else
         sorted_cell_.resize(points.size());
         for (std::size_t c = 0; c + 1 < cell_start_.size(); ++c)
             for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) sorted_cell_[k] = static_cast<std::uint32_t>(c);
+#endif
+    }
+
+    // Whether the caller must store the points in the order of the last sort() (the default).
+    static constexpr bool needs_permute = !SPHLAB_CELL_INDEX_ONLY;
+
+    // The storage index of the k-th point in cell order: k itself when the points are stored in
+    // cell order (the default).
+    std::ptrdiff_t stored(std::ptrdiff_t k) const {
+#if SPHLAB_CELL_INDEX_ONLY
+        return static_cast<std::ptrdiff_t>(index_[static_cast<std::size_t>(k)]);
+#else
+        return k;
+#endif
     }
 
     // As above, for the stored point k, searching around the cell it was sorted into (not the
@@ -187,15 +213,23 @@ private:
               const Vec<Dim>& shift, F& f) const {
         const Vec<Dim> xs = x + shift;
         for (std::uint32_t j = begin; j < end; ++j) {
-            const Vec<Dim> dx = xs - points[j];
+#if SPHLAB_CELL_INDEX_ONLY
+            const std::uint32_t p = index_[j];
+#else
+            const std::uint32_t p = j;
+#endif
+            const Vec<Dim> dx = xs - points[p];
             const Real r2 = dx.squaredNorm();
-            if (r2 < support2_) f(j, dx, r2);
+            if (r2 < support2_) f(p, dx, r2);
         }
     }
 
     Grid<Dim> grid_;
     Real support2_ = 1.0;
     std::vector<std::uint32_t> cell_start_, cursor_, keys_, sorted_cell_;
+#if SPHLAB_CELL_INDEX_ONLY
+    std::vector<std::uint32_t> index_;
+#endif
 };
 
 }  // namespace sphlab

@@ -12,6 +12,25 @@
 #include "sphlab/neighbours/cell_list.hpp"
 #include "sphlab/solver/features.hpp"
 
+// Benchmark build variants (python -m sphlab.bench_levers); the defaults below are the release
+// engine. SPHLAB_INTERACTION_SCHEDULE: OpenMP schedule of the pair loop, 0 static (default),
+// 1 dynamic,64, 2 guided. SPHLAB_FUSED_PR2=1: P/rho^2 computed inside the pair loop instead of a
+// pre-pass (same values bitwise). SPHLAB_CELL_INDEX_ONLY (cell_list.hpp): the loop visits the
+// particles in cell order through the cell list's index instead of in storage order.
+#ifndef SPHLAB_INTERACTION_SCHEDULE
+#define SPHLAB_INTERACTION_SCHEDULE 0
+#endif
+#ifndef SPHLAB_FUSED_PR2
+#define SPHLAB_FUSED_PR2 0
+#endif
+#if SPHLAB_INTERACTION_SCHEDULE == 1
+#define SPHLAB_INTERACTION_FOR _Pragma("omp parallel for schedule(dynamic, 64)")
+#elif SPHLAB_INTERACTION_SCHEDULE == 2
+#define SPHLAB_INTERACTION_FOR _Pragma("omp parallel for schedule(guided)")
+#else
+#define SPHLAB_INTERACTION_FOR _Pragma("omp parallel for schedule(static)")
+#endif
+
 namespace sphlab {
 
 template <int Dim>
@@ -52,24 +71,29 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
     const Real* mass = ps.mass.data();
     const std::uint8_t* kind = ps.kind.data();
 
+    const Real* pressure = ps.pressure.data();
+#if SPHLAB_FUSED_PR2
+#define SPHLAB_PR2(j) (pressure[j] / (rho[j] * rho[j]))
+#else
     // P/rho^2 once per particle instead of once per pair.
     // (thread_local: concurrent simulations in one process must not share it; the pointer is
     // taken here because OpenMP workers would see their own, empty, thread_local copy.)
     static thread_local std::vector<Real> p_over_rho2;
     p_over_rho2.resize(ps.size());
     Real* pr2 = p_over_rho2.data();
-    const Real* pressure = ps.pressure.data();
 #pragma omp parallel for schedule(static)
     for (std::ptrdiff_t i = 0; i < n; ++i) pr2[i] = pressure[i] / (rho[i] * rho[i]);
+#define SPHLAB_PR2(j) pr2[j]
+#endif
 
-#pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
+    SPHLAB_INTERACTION_FOR
+    for (std::ptrdiff_t k = 0; k < n; ++k) {
+        const std::ptrdiff_t i = cells.stored(k);  // k itself unless SPHLAB_CELL_INDEX_ONLY
         const bool fluid_i = is_fluid(kind[i]);
         const bool force_i = fluid_i || ps.body_id[i] >= 0;
-        const Vec<Dim> x_i = pos[i];
         const Vec<Dim> v_i = vel[i];
         const Real rho_i = rho[i];
-        const Real pr2_i = pr2[i];
+        const Real pr2_i = SPHLAB_PR2(i);
         Vec<Dim> acc = Vec<Dim>::Zero();
         Vec<Dim> grad_c = Vec<Dim>::Zero();
         Real drho = 0.0, visc_rate = 0.0, divergence = 0.0;
@@ -90,7 +114,7 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
                                                    prm.hydrostatic_density_gradient.dot(dx), dx.dot(grad_w), r2, eta2);
             }
             if (!force_i) return;
-            Real s = pressure_term(m_j, pr2_i, pr2[j]);
+            Real s = pressure_term(m_j, pr2_i, SPHLAB_PR2(j));
             if constexpr (F::viscosity == ViscosityType::artificial)
                 s += artificial_viscosity_term(alpha_c_h, m_j, rho_i, rho[j], u_dot_x, r2, eta2);
             acc += s * grad_w;
@@ -114,6 +138,7 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
             ps.position_divergence[i] = divergence;
         }
     }
+#undef SPHLAB_PR2
 }
 
 }  // namespace sphlab
