@@ -28,10 +28,12 @@ test: $(STAMP)
 study-%: $(STAMP)
 	$(VENV)/bin/sphlab study $* --preset $(PRESET) --out $(OUT)
 
-# The 3-D square jets of Sec. 6.3.1, each in its own results folder (make study-jet is the 2-D sweep).
+# The 3-D square jets of Sec. 6.3.1, each in its own results folder (make study-jet is the 2-D sweep);
+# 16 d/U instead of the preset's 12 leaves a longer steady window once the film has filled the plate.
+JET3D_SET ?= --set end_T_3d=16
 study-jet-3d: $(STAMP)
-	$(VENV)/bin/sphlab study jet --case square-flat --preset $(PRESET) --out $(OUT)/jet-square-flat
-	$(VENV)/bin/sphlab study jet --case square-45 --preset $(PRESET) --out $(OUT)/jet-square-45
+	$(VENV)/bin/sphlab study jet --case square-flat --preset $(PRESET) $(JET3D_SET) --out $(OUT)/jet-square-flat
+	$(VENV)/bin/sphlab study jet --case square-45 --preset $(PRESET) $(JET3D_SET) --out $(OUT)/jet-square-45
 
 bench-accuracy: $(STAMP)
 	$(PY) -m sphlab.accuracy --out $(OUT)

@@ -63,7 +63,8 @@ def _analyse_square(raw: xr.Dataset, p: dict[str, Any]) -> xr.Dataset:
                          attrs("normal plate force / normal jet momentum flux rho U^2 d^2 cos(angle)"))
     ds["steady_start_T"] = ((), start, attrs("start of the steady window, T = t U/d"))
     ds["steady_end_T"] = ((), end, attrs("end of the steady window, T = t U/d"))
-    ds["steady_found"] = ((), int(steady), attrs("1 if every 1-T block of the window is within 2 % of its mean"))
+    ds["steady_found"] = ((), int(steady), attrs("1 if every 1-T block of the window is within 2 % (force) and "
+                                                 "1 % (fluid mass) of its mean"))
     t = raw["time"].values / ts
     rates = _rates(raw, t, t >= start)
     inflow = rates.pop("nozzle")

@@ -164,8 +164,8 @@ def _params(ds: xr.Dataset) -> dict[str, Any]:
 
 def _steady(raw: xr.Dataset, p: dict[str, Any], normal: np.ndarray, share: float = 1.0,
             bodies: tuple[str, ...] = ("plate",)) -> tuple[np.ndarray, np.ndarray, float, float, bool]:
-    """Force of ``bodies`` / (share rho U^2 A cos) against T = t U/d, and the steady window
-    chosen from it."""
+    """Force of ``bodies`` / (share rho U^2 A cos) against T = t U/d, and the steady window:
+    from the first 1-T block after which both this force and the fluid mass stay settled."""
     d, U = float(p["jet_width"]), float(p["speed"])
     dim = raw.sizes["xyz"]
     area = d if dim == 2 else d * d
@@ -174,7 +174,10 @@ def _steady(raw: xr.Dataset, p: dict[str, Any], normal: np.ndarray, share: float
     ratio = -f / (share * RHO * U * U * area * abs(normal[-1]))
     T = raw["body_time"].values / ts
     start, end, steady = analysis.steady_window(T, ratio, block=1.0, rel_tol=0.02)
-    return T, ratio, start, end, steady
+    # The film fills up after the force has settled: the window also needs a settled fluid mass.
+    start_m, _, steady_m = analysis.steady_window(raw["time"].values / ts, raw["total_mass"].values, block=1.0,
+                                                  rel_tol=0.01)
+    return T, ratio, max(start, start_m), end, steady and steady_m
 
 
 def _snapshots_in(raw: xr.Dataset, ts: float, start: float) -> list[int]:
@@ -228,7 +231,8 @@ def _analyse_plane(raw: xr.Dataset, p: dict[str, Any]) -> xr.Dataset:
                                     attrs("whole-plate force / rho U^2 d, steady mean (includes the outlet regions)"))
     ds["steady_start_T"] = ((), start, attrs("start of the steady window, T = t U/d"))
     ds["steady_end_T"] = ((), end, attrs("end of the steady window, T = t U/d"))
-    ds["steady_found"] = ((), int(steady), attrs("1 if every 1-T block of the window is within 2 % of its mean"))
+    ds["steady_found"] = ((), int(steady), attrs("1 if every 1-T block of the window is within 2 % (force) and "
+                                                 "1 % (fluid mass) of its mean"))
     ds["mass_balance"] = ((), _mass_balance(raw, ts, start), attrs("outflow / inflow mass rate over the window"))
     ds["spacing_over_d"] = ((), dx / d, attrs("particle spacing / d"))
     ds = ds.assign_coords(force_T=("force_T", T_force[::max(1, len(T_force) // 2000)], attrs("T = t U/d")))

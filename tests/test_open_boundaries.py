@@ -232,3 +232,24 @@ def test_outlet_kinds_are_named_in_snapshots():
     ds = run(scene, progress=False)
     assert "inflow" in ds.kind.attrs["long_name"] and "outflow" in ds.kind.attrs["long_name"]
     assert isinstance(scene.open_boundaries[0], Inlet) and isinstance(scene.open_boundaries[1], Outlet)
+
+
+def test_tabulated_inflow_profile():
+    from sphlab.scene import TabulatedProfile
+
+    profile = TabulatedProfile(axis=1, positions=[0.0, 0.2], speeds=[0.5, 1.5])
+    scene = _with(open_channel(), 0, velocity=profile)
+    f = build_simulation(scene, threads=1).simulation.fields()
+    inflow = f["kind"] == INFLOW
+    np.testing.assert_allclose(f["velocity"][inflow, 0], 0.5 + 5.0 * f["position"][inflow, 1])
+    with pytest.raises(SceneError, match="increasing"):
+        _with(open_channel(), 0, velocity=TabulatedProfile(1, [0.2, 0.0], [1.0, 1.0])).validate()
+
+
+def test_outlet_extrapolating_pressure_too_keeps_a_uniform_stream():
+    # In the periodic stream the interior pressure is uniform, so extrapolating it is exact.
+    scene = _with(open_channel(outlet_mode="extrapolate", end_time=0.5), 1, pressure=None)
+    ds = run(scene, progress=False)
+    q_in, q_out = _rates(ds, 0.25)
+    assert q_out == pytest.approx(q_in, rel=0.01)
+    assert ds.max_density_deviation.values.max() < 1e-3

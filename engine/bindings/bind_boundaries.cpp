@@ -23,7 +23,8 @@ void bind_zone_dim(py::module_& m, const std::string& suffix) {
         .def_readwrite("upper", &Z::upper)
         .def_readwrite("density", &Z::density)
         .def_readwrite("inlet_density", &Z::inlet_density)
-        .def_readwrite("outlet_mode", &Z::outlet_mode);
+        .def_readwrite("outlet_mode", &Z::outlet_mode)
+        .def_readwrite("extrapolate_pressure", &Z::extrapolate_pressure);
 }
 
 }  // namespace

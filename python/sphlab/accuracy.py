@@ -37,8 +37,9 @@ def accuracy(name: str, out: str | Path = "results", scheduler: str | None = Non
     summary["error"] = (axis, done["ours"].sel(metric=spec["error_metric"]).values,
                         {"units": "1", "long_name": spec["error_metric"]})
     rows = {"order": [], "extrapolated": [], "gci_fine": [], "finest": []}
+    finest3 = np.argsort(spacing)[:3]  # Richardson needs three: the three finest when there are more
     for q in spec["quantities"]:
-        r = analysis.richardson(done[q].values, spacing)
+        r = analysis.richardson(done[q].values[finest3], spacing[finest3])
         rows["order"].append(r["order"])
         rows["extrapolated"].append(r["extrapolated"])
         rows["gci_fine"].append(r["gci_fine"])

@@ -112,7 +112,9 @@ def _zone(scene: Scene, boundary):
     else:
         zone.type = _engine.OpenBoundaryType.outlet
         zone.outlet_mode = getattr(_engine.OutletMode, boundary.mode)
-        zone.density = float(density_from_pressure(scene, np.asarray(float(boundary.pressure))))
+        zone.extrapolate_pressure = boundary.pressure is None
+        if boundary.pressure is not None:
+            zone.density = float(density_from_pressure(scene, np.asarray(float(boundary.pressure))))
     return zone
 
 

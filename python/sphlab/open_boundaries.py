@@ -60,6 +60,8 @@ def inlet_speed(inlet: Inlet, points: np.ndarray) -> np.ndarray:
     if callable(inlet.velocity):
         try:
             speed = np.asarray(inlet.velocity(points), dtype=float)
+        except SceneError:
+            raise
         except Exception as err:  # a user profile: say which parameter failed
             raise SceneError(f"{name}: the profile function raised {err!r}") from err
         if speed.shape != (len(points),):
@@ -109,7 +111,7 @@ def validate_open_boundaries(scene: Scene, fluid: np.ndarray, solid: np.ndarray)
             raise SceneError(f"{where}.density_mode: choose 'prescribed', 'continuity' or 'extrapolated'")
         if isinstance(b, Outlet) and b.mode not in ("remove", "extrapolate"):
             raise SceneError(f"{where}.mode: choose 'remove' or 'extrapolate'")
-        if isinstance(b, Outlet):
+        if isinstance(b, Outlet) and b.pressure is not None:
             p = scene.physics
             b_tait = p.reference_density * p.sound_speed_value ** 2 / p.gamma
             if finite(b.pressure, f"{where}.pressure") - p.background_pressure <= -b_tait:

@@ -112,8 +112,9 @@ class Inlet:
     fluid enters downwards); ``position`` is the threshold coordinate along that axis; the buffer
     spans ``breadth`` (default: the smallest whole number of particle layers beyond the kernel
     support) outwards and ``lower``/``upper`` across (one entry per transverse axis, in axis
-    order). ``velocity`` is the inflow speed (m/s, > 0, into the domain): a number, or a function
-    of the buffer positions (N, Dim) returning N speeds (a profile). ``density`` is prescribed
+    order). ``velocity`` is the inflow speed (m/s, > 0, into the domain): a number, a function
+    of the buffer positions (N, Dim) returning N speeds (a profile), or a
+    :class:`TabulatedProfile`. ``density`` is prescribed
     (default: the reference density) and, with ``density_mode``, held ("prescribed"), evolved by
     the inflow-fluid/inflow-solid continuity interactions of Fig. 6.2 ("continuity") or
     extrapolated from the interior ("extrapolated").
@@ -130,6 +131,24 @@ class Inlet:
     breadth: float | None = None
 
 
+@dataclass(frozen=True)
+class TabulatedProfile:
+    """An inflow speed profile tabulated along one transverse axis (index into (x, z) or
+    (x, y, z)), interpolated linearly and held at the end values."""
+
+    axis: int
+    positions: Sequence[float]
+    speeds: Sequence[float]
+
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        x = np.asarray(self.positions, dtype=float)
+        if x.ndim != 1 or x.size < 2 or np.any(np.diff(x) <= 0):
+            raise SceneError("TabulatedProfile.positions: need >= 2 strictly increasing positions")
+        if np.asarray(self.speeds).shape != x.shape:
+            raise SceneError("TabulatedProfile.speeds: need one speed per position")
+        return np.interp(np.asarray(points, dtype=float)[:, self.axis], x, np.asarray(self.speeds, dtype=float))
+
+
 @dataclass
 class Outlet:
     """An outflow boundary on a planar face (conventions as :class:`Inlet`).
@@ -137,7 +156,9 @@ class Outlet:
     ``mode`` "remove": fluid crossing the threshold leaves the simulation (the thesis' true
     outlet); "extrapolate": it stays in the buffer as outflow particles with the velocity
     extrapolated from the interior and the outlet ``pressure`` (Pa, default 0: ambient) until it
-    leaves the buffer (Lastiwka et al. 2009; Federico et al. 2012).
+    leaves the buffer (Lastiwka et al. 2009; Federico et al. 2012). ``pressure=None``
+    extrapolates the pressure as well; nothing then fixes the pressure level of the domain, which
+    drifts in confined flows (see README, "Open boundaries").
     """
 
     name: str
@@ -146,7 +167,7 @@ class Outlet:
     lower: tuple[float, ...]
     upper: tuple[float, ...]
     mode: Literal["remove", "extrapolate"] = "remove"
-    pressure: float = 0.0
+    pressure: float | None = 0.0
     breadth: float | None = None
 
 

@@ -39,6 +39,7 @@ struct OpenBoundaryZone {
     Real density = 1000.0;  // prescribed density (kg/m^3): inlet, or outlet pressure through Eq. 2.28
     InletDensity inlet_density = InletDensity::prescribed;
     OutletMode outlet_mode = OutletMode::remove;
+    bool extrapolate_pressure = false;  // outlet "extrapolate": density from the interior too, not `density`
 
     Real depth(const Vec<Dim>& x) const { return outward * (x[axis] - threshold); }
     bool spans(const Vec<Dim>& x) const {
@@ -129,8 +130,8 @@ void OpenBoundaries<Dim>::extrapolate(ParticleSet<Dim>& ps, const CellList<Dim>&
             // Velocity from the interior, pressure held at the outlet's: extrapolating both would
             // leave the pressure level of the domain undetermined (it drifts and chokes the flow).
             for (int a = 0; a < Dim; ++a) ps.velocity[i][a] = values[3 + a];
-            ps.density[i] = zone.density;
-            ps.pressure[i] = eos.pressure(zone.density);
+            ps.density[i] = zone.extrapolate_pressure ? values[1] : zone.density;
+            ps.pressure[i] = eos.pressure(ps.density[i]);
         } else {
             ps.density[i] = values[1];
             ps.pressure[i] = eos.pressure(values[1]);
