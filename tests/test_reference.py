@@ -124,7 +124,7 @@ def test_unknown_dataset_and_study() -> None:
     with pytest.raises(ReferenceDataError, match=r"'nope'.*available: \[.*martin_moyce") as err:
         ref.load("dambreak", "nope")
     assert isinstance(err.value, KeyError) and isinstance(err.value, ValueError)
-    with pytest.raises(KeyError, match=r"'nostudy'.*available: \['dambreak'"):
+    with pytest.raises(KeyError, match=r"'nostudy'.*available: \[.*'dambreak'"):
         ref.load("nostudy", MM1)
 
 

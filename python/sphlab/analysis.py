@@ -291,3 +291,64 @@ def bin_to_grid(points: np.ndarray, values: np.ndarray, lower: np.ndarray, upper
     with np.errstate(invalid="ignore", divide="ignore"):
         grid = np.where(count > 0, total / np.maximum(count, 1), np.nan)
     return centres, grid.reshape(tuple(shape))
+
+
+def _upward_crossings(t: np.ndarray, y: np.ndarray, f: float) -> np.ndarray:
+    """Times of upward mean crossings of an evenly sampled, zero-mean ``y`` oscillating at about
+    ``f``: smoothed over an eighth of a period, with hysteresis (a crossing counts only after the
+    signal went below -a and then reaches +a, a = 0.2 std) so noise does not add crossings."""
+    dt = t[1] - t[0]
+    width = max(1, int(round(1.0 / (8.0 * f * dt)))) if f > 0 else 1
+    ys = np.convolve(y, np.ones(width) / width, mode="same")
+    a = 0.2 * ys.std()
+    out, armed = [], False
+    for k in range(1, len(ys)):
+        if ys[k] < -a:
+            armed = True
+        elif armed and ys[k] >= a:
+            # the mean crossing is the last sign change before reaching +a
+            j = k
+            while j > 0 and ys[j - 1] >= 0:
+                j -= 1
+            if j > 0:
+                out.append(t[j - 1] - ys[j - 1] * dt / (ys[j] - ys[j - 1]))
+            armed = False
+    return np.asarray(out)
+
+
+def dominant_frequency(t: np.ndarray, signal: np.ndarray, pad: int = 8) -> dict[str, float]:
+    """Frequency of the strongest oscillation of ``signal`` (sampled at times ``t``, possibly
+    unevenly): resampled on an even grid, mean removed, Hann window, zero-padded FFT, then the
+    peak refined by a parabola through the log-magnitudes of the three highest bins (the
+    window's main lobe is nearly Gaussian there, so the vertex is close to the true frequency).
+
+    Returns ``frequency``, ``resolution`` (1/T, the unpadded bin width), ``periods`` (T f),
+    ``frequency_zero_crossings`` (from the mean interval between upward mean crossings, an
+    independent estimate) and ``uncertainty``: the larger of their difference and 2 % of the
+    resolution (the parabola's bias for a Hann window is well below that)."""
+    t, signal = np.asarray(t, float), np.asarray(signal, float)
+    ok = np.isfinite(signal)
+    t, signal = t[ok], signal[ok]
+    if len(t) < 16:
+        raise ValueError("dominant_frequency: need at least 16 samples")
+    n = len(t)
+    grid = np.linspace(t[0], t[-1], n)
+    y = np.interp(grid, t, signal)
+    y = y - y.mean()
+    dt = grid[1] - grid[0]
+    duration = t[-1] - t[0]
+    spectrum = np.abs(np.fft.rfft(y * np.hanning(n), n=pad * n))
+    freqs = np.fft.rfftfreq(pad * n, dt)
+    k = int(np.argmax(spectrum[1:])) + 1
+    f = freqs[k]
+    if 1 <= k < len(spectrum) - 1 and np.all(spectrum[k - 1:k + 2] > 0):
+        a, b, c = np.log(spectrum[k - 1:k + 2])
+        denom = a - 2 * b + c
+        if denom < 0:
+            f = freqs[k] + 0.5 * (a - c) / denom * (freqs[1] - freqs[0])
+    crossings = _upward_crossings(grid, y, f)
+    f_zc = (len(crossings) - 1) / (crossings[-1] - crossings[0]) if len(crossings) >= 3 else math.nan
+    resolution = 1.0 / duration
+    spread = abs(f - f_zc) if math.isfinite(f_zc) else resolution
+    return {"frequency": float(f), "resolution": float(resolution), "periods": float(f * duration),
+            "frequency_zero_crossings": float(f_zc), "uncertainty": float(max(spread, 0.02 * resolution))}

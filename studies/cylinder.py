@@ -1,0 +1,235 @@
+"""Channel flow past a circular cylinder (thesis Sec. 6.2.2): uniform inflow through an inlet
+8D upstream, dynamic-boundary channel walls and cylinder, a true outlet downstream, laminar
+viscosity nu = U D / Re and particle shifting.
+
+Derived per Re: Cd(t), Cl(t) from the body force, their means and amplitudes over the periodic
+window, the Strouhal number from the lift spectrum (:func:`sphlab.analysis.dominant_frequency`,
+with its resolution and uncertainty), and for the steady regime the recirculation length from
+the time-averaged centre-line velocity and the separation angle from the tangential velocity one
+spacing off the surface. References: thesis Table 6.1 and its recirculation values.
+
+The two short wall segments near the inlet are the thesis' way to raise the background pressure
+(Sec. 6.2.2); here the equation of state also carries an explicit ``background_pressure``
+(Physics.background_pressure), stated in the output.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from sphlab import analysis, geometry
+from sphlab.compare import Metric, comparison_dataset
+from sphlab.errors import SceneError
+from sphlab.scene import (Body, Domain, Fluid, Inlet, LaminarViscosity, Outlet, Output, Physics, PointProbes, Scene,
+                          Shifting, SoundSpeed, Wall)
+
+PRESETS: dict[str, dict[str, Any]] = {
+    "smoke": {"Re": 100.0, "resolution": 6, "upstream_D": 4.0, "downstream_D": 6.0, "height_D": 5.0, "end_T": 20.0},
+    # Blockage D/H = 1/8, D/dx = 10: coarse; stated in the output.
+    "quick": {"Re": 100.0, "resolution": 10, "upstream_D": 8.0, "downstream_D": 12.0, "height_D": 8.0,
+              "end_T": 150.0},
+    # Thesis: 50D x 20D, dx = D/20 (about 400 000 particles).
+    "paper": {"Re": 100.0, "resolution": 20, "upstream_D": 8.0, "downstream_D": 42.0, "height_D": 20.0,
+              "end_T": 300.0,
+              "too_large_for_this_machine": "about 400 000 particles and 2e5 steps per Re, days on 2 cores"},
+}
+SWEEPS = {"quick": {"Re": [20.0, 50.0, 100.0, 200.0, 500.0]}, "paper": {"Re": [20.0, 50.0, 100.0, 200.0, 500.0]}}
+DEFAULTS = {"diameter": 0.1, "speed": 1.0, "sound_speed_coefficient": 10.0, "delta": 0.1, "courant": 0.2,
+            "background_pressure_q": 2.0, "inlet_segment_D": 0.5, "periodic_from_T": 0.4}
+# Thesis Table 6.1, one dataset per row (source), and the thesis' recirculation values.
+STROUHAL_SOURCES = ["thesis_sph", "vacondio_2013", "calhoun_2002", "liu_1998", "cao_tamura_2009"]
+REFERENCES = [f"strouhal_{k}" for k in STROUHAL_SOURCES] + ["thesis_recirculation"]
+RHO = 1000.0
+TOLERANCE = {"strouhal": 0.03, "recirculation_length": 0.05, "separation_angle_deg": 3.0}
+
+
+def build(params: dict[str, Any]) -> Scene:
+    p = {**DEFAULTS, **params}
+    res = p["resolution"]
+    if not (isinstance(res, int) and res >= 4):
+        raise SceneError(f"resolution: particles across the diameter D, an integer >= 4, got {res!r}")
+    if not float(p["Re"]) > 0:
+        raise SceneError(f"Re: must be positive, got {p['Re']!r}")
+    D, U = float(p["diameter"]), float(p["speed"])
+    dx = D / res
+    h = 1.5 * dx
+    layers = geometry.wall_layers(dx, h)
+    breadth = (math.floor(2 * h / dx + 1e-9) + 1) * dx
+    x_in, x_out = -p["upstream_D"] * D, p["downstream_D"] * D
+    half = 0.5 * p["height_D"] * D
+    cylinder = geometry.disk((0.0, 0.0), D / 2, dx)
+    fluid = geometry.box((x_in, -half), (x_out, half), dx)
+    fluid = geometry.remove_inside_circle(fluid, (0.0, 0.0), D / 2 + 0.5 * dx)
+    wall_x = (x_in - breadth, x_out + breadth)
+    bottom = geometry.box((wall_x[0], -half - layers * dx), (wall_x[1], -half), dx)
+    walls = [bottom, bottom * [1.0, -1.0]]
+    seg = p["inlet_segment_D"] * D
+    if seg > 0:  # the thesis' short vertical segments near the inlet (raise the background pressure)
+        x0 = x_in + 3 * h
+        column = geometry.box((x0, -half), (x0 + layers * dx, -half + seg), dx)
+        walls += [column, column * [1.0, -1.0]]
+        fluid = geometry.remove_near(fluid, np.concatenate(walls[2:]), 0.99 * dx)
+    q = 0.5 * RHO * U * U
+    ts = D / U
+    nu = U * D / float(p["Re"])
+    theta = np.radians(np.arange(0.0, 180.1, 2.0))
+    ring = np.column_stack([(D / 2 + dx) * np.cos(theta), (D / 2 + dx) * np.sin(theta)])
+    centre = np.column_stack([np.arange(D / 2 + dx / 2, 6 * D, dx / 2), np.zeros(len(np.arange(D / 2 + dx / 2, 6 * D, dx / 2)))])
+    return Scene(
+        name="cylinder", particle_spacing=dx,
+        domain=Domain((wall_x[0], -half - (layers + 1) * dx), (wall_x[1], half + (layers + 1) * dx)),
+        physics=Physics(sound_speed=SoundSpeed(U, p["sound_speed_coefficient"]), gravity=(0.0, 0.0),
+                        viscosity=LaminarViscosity(nu), density_diffusion=p["delta"], shifting=Shifting(),
+                        background_pressure=p["background_pressure_q"] * q, courant=p["courant"]),
+        end_time=p["end_T"] * ts,
+        fluids=[Fluid(fluid, velocity=(U, 0.0))],
+        walls=[Wall(np.concatenate(walls), name="channel")],
+        bodies=[Body("cylinder", cylinder, reference_point=(0.0, 0.0))],
+        open_boundaries=[Inlet("inlet", "-x", x_in, (-half,), (half,), velocity=U, density_mode="extrapolated"),
+                         # Outlet pressure = the background pressure: the reference density there.
+                         Outlet("outlet", "+x", x_out, (-half,), (half,), mode="extrapolate",
+                                pressure=p["background_pressure_q"] * q)],
+        probes=[PointProbes("surface", ring, interval=0.1 * ts), PointProbes("centreline", centre, interval=0.1 * ts)],
+        output=Output(diagnostics_interval=0.5 * ts),
+        parameters={**p, "particle_spacing": dx, "kinematic_viscosity": nu, "blockage": D / (2 * half),
+                    "spacing_over_D": dx / D},
+    )
+
+
+def _params(ds: xr.Dataset) -> dict[str, Any]:
+    return json.loads(ds.attrs["parameters_json"])
+
+
+def analyse(raw: xr.Dataset) -> xr.Dataset:
+    p = _params(raw)
+    D, U = float(p["diameter"]), float(p["speed"])
+    q, ts = 0.5 * RHO * U * U, D / U
+    T = raw["body_time"].values / ts
+    f = raw["body_force"].sel(body="cylinder").values
+    cd, cl = f[:, 0] / (q * D), f[:, 1] / (q * D)
+    start = float(p["periodic_from_T"]) * T[-1]
+    w = T >= start
+    attrs = lambda ln, u="1": {"units": u, "long_name": ln}  # noqa: E731
+    step = max(1, len(T) // 4000)
+    ds = xr.Dataset(coords={"force_T": ("force_T", T[::step], attrs("T = t U/D"))})
+    ds["cd"] = ("force_T", cd[::step], attrs("drag coefficient Fx / (rho U^2 D / 2)"))
+    ds["cl"] = ("force_T", cl[::step], attrs("lift coefficient Fz / (rho U^2 D / 2)"))
+    ds["cd_mean"] = ((), float(cd[w].mean()), attrs("mean Cd over the periodic window"))
+    ds["cl_mean"] = ((), float(cl[w].mean()), attrs("mean Cl over the periodic window"))
+    ds["cd_amplitude"] = ((), float(0.5 * (cd[w].max() - cd[w].min())), attrs("half the Cd range in the window"))
+    ds["cl_amplitude"] = ((), float(0.5 * (cl[w].max() - cl[w].min())), attrs("half the Cl range in the window"))
+    ds["window_start_T"] = ((), start, attrs("start of the analysis window, T = t U/D"))
+    spec = analysis.dominant_frequency(T[w], cl[w])
+    ds["strouhal"] = ((), spec["frequency"], attrs("St = f D / U of the lift signal (peak-interpolated spectrum)"))
+    ds["strouhal_resolution"] = ((), spec["resolution"], attrs("1 / window length in T, the spectral bin"))
+    ds["strouhal_uncertainty"] = ((), spec["uncertainty"], attrs("St uncertainty (spectrum vs zero crossings)"))
+    ds["shedding_periods"] = ((), spec["periods"], attrs("shedding periods in the window"))
+    # Steady regime: centre-line reversal and the separation point (from the time average).
+    tp = raw["centreline_time"].values / ts
+    wp = tp >= start
+    u_c = np.nanmean(raw["centreline_velocity"].values[wp, :, 0], axis=0) / U
+    x_c = raw["centreline_position"].values[:, 0] / D
+    back = np.where(u_c >= 0)[0]
+    reversed_ = u_c[0] < 0
+    ds["recirculation_length"] = ((), float(x_c[back[0]] - 0.5) if reversed_ and len(back) else 0.0,
+                                  attrs("recirculation length behind the cylinder / D (time-averaged)"))
+    ts_ = raw["surface_time"].values / ts
+    ws = ts_ >= start
+    pos = raw["surface_position"].values
+    theta = np.arctan2(pos[:, 1], pos[:, 0])
+    vel = np.nanmean(raw["surface_velocity"].values[ws], axis=0)
+    u_theta = -vel[:, 0] * np.sin(theta) + vel[:, 1] * np.cos(theta)  # positive: counter-clockwise
+    # From the rear (theta = 0) the reversed flow runs towards the rear: u_theta < 0 until separation.
+    sep = np.where(u_theta > 0)[0]
+    ds["separation_angle_deg"] = ((), float(np.degrees(theta[sep[0]])) if len(sep) and u_theta[0] < 0 else 0.0,
+                                  attrs("separation angle from the rear stagnation point (time-averaged)", "degree"))
+    ds["spacing_over_D"] = ((), float(p["spacing_over_D"]), attrs("particle spacing / D"))
+    ds["blockage"] = ((), float(p["blockage"]), attrs("blockage D / H of the channel"))
+    ds.attrs.update(raw.attrs)
+    return ds
+
+
+def compare(derived: xr.Dataset, reference: dict[str, xr.Dataset]) -> xr.Dataset:
+    p = _params(derived)
+    Re = float(p["Re"])
+    metrics = []
+    for key, name in (("calhoun_2002", "Calhoun 2002"), ("thesis_sph", "thesis SPH")):
+        ref = _strouhal_at(reference[f"strouhal_{key}"], Re)
+        if ref is not None:
+            metrics.append(Metric(f"strouhal_vs_{key}", float(derived["strouhal"]), ref, TOLERANCE["strouhal"] * ref,
+                                  float(derived["strouhal_uncertainty"]), f"{name}, as quoted in thesis Table 6.1",
+                                  description=f"St at Re = {Re:g} (goal: within 3 %)"))
+    rec = reference["thesis_recirculation"]
+    row = np.where(np.isclose(rec["Re"].values, Re))[0]
+    if len(row):
+        k = row[0]
+        L = float(rec["recirculation_length_over_D"].values[k])
+        metrics.append(Metric("recirculation_length", float(derived["recirculation_length"]), L,
+                              TOLERANCE["recirculation_length"] * L, float(derived["spacing_over_D"]) / 2,
+                              "thesis Sec. 6.2.2", description=f"L/D at Re = {Re:g} (goal: within 5 %)"))
+        metrics.append(Metric("separation_angle_deg", float(derived["separation_angle_deg"]),
+                              float(rec["separation_angle_deg"].values[k]), TOLERANCE["separation_angle_deg"], 2.0,
+                              "thesis Sec. 6.2.2", units="degree",
+                              description=f"separation angle at Re = {Re:g} (goal: within 3 degrees)"))
+    return comparison_dataset(metrics)
+
+
+def _strouhal_at(table: xr.Dataset, Re: float) -> float | None:
+    row = np.where(np.isclose(table["Re"].values, Re))[0]
+    return float(table["st"].values[row[0]]) if len(row) else None
+
+
+def figures(derived: xr.Dataset, comparison: xr.Dataset, outdir: Path) -> list[Path]:
+    from sphlab.plotting import plt, save
+
+    fig, ax = plt.subplots(2, 1, figsize=(7, 4.5), sharex=True)
+    ax[0].plot(derived["force_T"], derived["cd"], "-k", lw=0.8)
+    ax[1].plot(derived["force_T"], derived["cl"], "-k", lw=0.8)
+    for a in ax:
+        a.axvline(float(derived["window_start_T"]), color="grey", ls=":")
+    ax[0].set_ylabel(r"$C_d$")
+    ax[1].set_ylabel(r"$C_l$")
+    ax[1].set_xlabel("T = t U / D")
+    ax[0].set_title(f"St = {float(derived['strouhal']):.3f} +- {float(derived['strouhal_uncertainty']):.3f}")
+    return save(fig, outdir, "force_coefficients")
+
+
+def analyse_sweep(merged: xr.Dataset) -> xr.Dataset:
+    return merged.copy()
+
+
+def compare_sweep(derived: xr.Dataset, reference: dict[str, xr.Dataset]) -> xr.Dataset:
+    metrics = []
+    for Re in derived["Re"].values:
+        case = derived.sel(Re=Re)
+        ref = _strouhal_at(reference["strouhal_calhoun_2002"], float(Re))
+        if str(case["status"].values) != "done" or ref is None:
+            continue
+        metrics.append(Metric(f"strouhal_Re{Re:g}", float(case["strouhal"].values), ref, TOLERANCE["strouhal"] * ref,
+                              float(case["strouhal_uncertainty"].values), "Calhoun 2002, as quoted in Table 6.1",
+                              description=f"St at Re = {Re:g}"))
+    return comparison_dataset(metrics)
+
+
+def figures_sweep(derived: xr.Dataset, comparison: xr.Dataset, outdir: Path) -> list[Path]:
+    from sphlab import reference
+    from sphlab.plotting import plt, save
+
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    done = derived["status"] == "done"
+    ax.errorbar(derived["Re"][done], derived["strouhal"][done], yerr=derived["strouhal_uncertainty"][done], fmt="o-k",
+                label="sphlab")
+    for key, m in zip(STROUHAL_SOURCES, "s^vd<"):
+        table = reference.load("cylinder", f"strouhal_{key}")
+        ax.plot(table["Re"], table["st"], m, mfc="none", label=key.replace("_", " "))
+    ax.set_xscale("log")
+    ax.set_xlabel("Re")
+    ax.set_ylabel("St")
+    ax.legend(fontsize=7)
+    return save(fig, outdir, "table6_1_strouhal")
