@@ -122,8 +122,10 @@ def analyse(raw: xr.Dataset) -> xr.Dataset:
     ds["cl"] = ("force_T", cl[::step], attrs("lift coefficient Fz / (rho U^2 D / 2)"))
     ds["cd_mean"] = ((), float(cd[w].mean()), attrs("mean Cd over the periodic window"))
     ds["cl_mean"] = ((), float(cl[w].mean()), attrs("mean Cl over the periodic window"))
-    ds["cd_amplitude"] = ((), float(0.5 * (cd[w].max() - cd[w].min())), attrs("half the Cd range in the window"))
-    ds["cl_amplitude"] = ((), float(0.5 * (cl[w].max() - cl[w].min())), attrs("half the Cl range in the window"))
+    # Amplitudes of the equivalent sinusoid (sqrt 2 x RMS): robust to the particle noise that a
+    # max - min would pick up.
+    ds["cd_amplitude"] = ((), float(math.sqrt(2) * cd[w].std()), attrs("sqrt(2) x RMS of Cd - mean in the window"))
+    ds["cl_amplitude"] = ((), float(math.sqrt(2) * cl[w].std()), attrs("sqrt(2) x RMS of Cl - mean in the window"))
     ds["window_start_T"] = ((), start, attrs("start of the analysis window, T = t U/D"))
     spec = analysis.dominant_frequency(T[w], cl[w])
     ds["strouhal"] = ((), spec["frequency"], attrs("St = f D / U of the lift signal (peak-interpolated spectrum)"))
@@ -145,10 +147,17 @@ def analyse(raw: xr.Dataset) -> xr.Dataset:
     theta = np.arctan2(pos[:, 1], pos[:, 0])
     vel = np.nanmean(raw["surface_velocity"].values[ws], axis=0)
     u_theta = -vel[:, 0] * np.sin(theta) + vel[:, 1] * np.cos(theta)  # positive: counter-clockwise
-    # From the rear (theta = 0) the reversed flow runs towards the rear: u_theta < 0 until separation.
-    sep = np.where(u_theta > 0)[0]
-    ds["separation_angle_deg"] = ((), float(np.degrees(theta[sep[0]])) if len(sep) and u_theta[0] < 0 else 0.0,
-                                  attrs("separation angle from the rear stagnation point (time-averaged)", "degree"))
+    # theta runs counter-clockwise from the rear over the top, where the attached flow (from the
+    # front to the rear) has u_theta < 0. Just off the rear stagnation point the reversed flow has
+    # u_theta > 0; separation is where it turns negative (linear interpolation).
+    sep_deg = 0.0
+    if len(u_theta) > 2 and u_theta[1] > 0:
+        k = 1 + int(np.argmax(u_theta[1:] < 0))
+        if u_theta[k] < 0:
+            a, b = u_theta[k - 1], u_theta[k]
+            sep_deg = float(np.degrees(theta[k - 1] + (theta[k] - theta[k - 1]) * a / (a - b)))
+    ds["separation_angle_deg"] = ((), sep_deg, attrs("separation angle from the rear stagnation point "
+                                                     "(time-averaged; 0: no reversed flow)", "degree"))
     ds["spacing_over_D"] = ((), float(p["spacing_over_D"]), attrs("particle spacing / D"))
     ds["blockage"] = ((), float(p["blockage"]), attrs("blockage D / H of the channel"))
     ds.attrs.update(raw.attrs)
