@@ -137,9 +137,7 @@ def analyse(raw: xr.Dataset) -> xr.Dataset:
     wp = tp >= start
     u_c = np.nanmean(raw["centreline_velocity"].values[wp, :, 0], axis=0) / U
     x_c = raw["centreline_position"].values[:, 0] / D
-    back = np.where(u_c >= 0)[0]
-    reversed_ = u_c[0] < 0
-    ds["recirculation_length"] = ((), float(x_c[back[0]] - 0.5) if reversed_ and len(back) else 0.0,
+    ds["recirculation_length"] = ((), analysis.recirculation_length(x_c, u_c),
                                   attrs("recirculation length behind the cylinder / D (time-averaged)"))
     ts_ = raw["surface_time"].values / ts
     ws = ts_ >= start
@@ -147,15 +145,7 @@ def analyse(raw: xr.Dataset) -> xr.Dataset:
     theta = np.arctan2(pos[:, 1], pos[:, 0])
     vel = np.nanmean(raw["surface_velocity"].values[ws], axis=0)
     u_theta = -vel[:, 0] * np.sin(theta) + vel[:, 1] * np.cos(theta)  # positive: counter-clockwise
-    # theta runs counter-clockwise from the rear over the top, where the attached flow (from the
-    # front to the rear) has u_theta < 0. Just off the rear stagnation point the reversed flow has
-    # u_theta > 0; separation is where it turns negative (linear interpolation).
-    sep_deg = 0.0
-    if len(u_theta) > 2 and u_theta[1] > 0:
-        k = 1 + int(np.argmax(u_theta[1:] < 0))
-        if u_theta[k] < 0:
-            a, b = u_theta[k - 1], u_theta[k]
-            sep_deg = float(np.degrees(theta[k - 1] + (theta[k] - theta[k - 1]) * a / (a - b)))
+    sep_deg = analysis.separation_angle(theta, u_theta)
     ds["separation_angle_deg"] = ((), sep_deg, attrs("separation angle from the rear stagnation point "
                                                      "(time-averaged; 0: no reversed flow)", "degree"))
     ds["spacing_over_D"] = ((), float(p["spacing_over_D"]), attrs("particle spacing / D"))

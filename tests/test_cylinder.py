@@ -62,3 +62,14 @@ def test_unknown_resolution_is_refused():
     mod = study.load("cylinder")
     with pytest.raises(SceneError, match="resolution"):
         mod.build({**mod.PRESETS["smoke"], "resolution": 2.5})
+
+
+def test_recirculation_length_and_separation_angle_on_known_profiles():
+    x = np.linspace(0.55, 6.0, 200)
+    u = np.tanh(x - 1.5)  # reversed up to x/D = 1.5: a bubble 1.0 D long behind the rear (x/D = 0.5)
+    assert analysis.recirculation_length(x, u) == pytest.approx(1.0, abs=1e-3)
+    assert analysis.recirculation_length(x, np.abs(u) + 0.1) == 0.0  # attached
+    theta = np.radians(np.arange(0.0, 181.0, 2.0))
+    u_theta = -np.sin(theta - np.radians(41.0)) * np.sin(theta)  # > 0 up to 41 degrees, < 0 beyond
+    assert analysis.separation_angle(theta, u_theta) == pytest.approx(41.0, abs=0.2)
+    assert analysis.separation_angle(theta, -np.sin(theta)) == 0.0  # no reversed flow

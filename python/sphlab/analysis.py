@@ -352,3 +352,32 @@ def dominant_frequency(t: np.ndarray, signal: np.ndarray, pad: int = 8) -> dict[
     spread = abs(f - f_zc) if math.isfinite(f_zc) else resolution
     return {"frequency": float(f), "resolution": float(resolution), "periods": float(f * duration),
             "frequency_zero_crossings": float(f_zc), "uncertainty": float(max(spread, 0.02 * resolution))}
+
+
+def recirculation_length(x_over_D: np.ndarray, u_over_U: np.ndarray) -> float:
+    """Length (in D, from the rear of the body at x/D = 0.5) of the reversed-flow region on the
+    wake centre line: the first point where the mean streamwise velocity returns to >= 0,
+    linearly interpolated. 0 when the flow just behind the body is not reversed."""
+    x, u = np.asarray(x_over_D, float), np.asarray(u_over_U, float)
+    if len(u) == 0 or not u[0] < 0:
+        return 0.0
+    k = int(np.argmax(u >= 0))
+    if u[k] < 0:
+        return float(x[-1] - 0.5)  # reversed up to the end of the line: a lower bound
+    return float(x[k - 1] + (x[k] - x[k - 1]) * (-u[k - 1]) / (u[k] - u[k - 1]) - 0.5)
+
+
+def separation_angle(theta: np.ndarray, u_theta: np.ndarray) -> float:
+    """Separation angle (degrees from the rear stagnation point) on a circle around a cylinder
+    in a stream along +x, from the tangential velocity u_theta (counter-clockwise positive) at
+    angles ``theta`` (radians, from the rear over the top): attached flow there has u_theta < 0,
+    reversed flow behind the body u_theta > 0; separation is the first sign change, linearly
+    interpolated. 0 when there is no reversed flow next to the rear."""
+    th, u = np.asarray(theta, float), np.asarray(u_theta, float)
+    if len(u) < 3 or not u[1] > 0:
+        return 0.0
+    k = 1 + int(np.argmax(u[1:] < 0))
+    if not u[k] < 0:
+        return float(np.degrees(th[-1]))
+    a, b = u[k - 1], u[k]
+    return float(np.degrees(th[k - 1] + (th[k] - th[k - 1]) * a / (a - b)))
