@@ -1,4 +1,4 @@
-"""Engine throughput benchmark: ``python -m sphlab.bench --out DIR [--quick] [--sizes 1e4,1e5,1e6]``.
+"""Engine throughput benchmark: ``python -m sphlab.bench --out DIR [--quick] [--sizes 1e4,1e5,1e6] [--case C]``.
 
 Times a fixed number of steps (after a short warm-up) of the 2-D dam break at several sizes and
 of a 3-D tank of still water, each with 1 and 2 threads, plus the dam break with full physics
@@ -6,6 +6,11 @@ of a 3-D tank of still water, each with 1 and 2 threads, plus the dam break with
 The throughput cases use the Verlet integrator (one interaction pass per step, as DualSPHysics'
 reference numbers). Writes ``DIR/bench_engine.nc`` and ``DIR/bench_engine.png`` and prints a
 Markdown table. A benchmark, not a test: the numbers depend on the machine and on its load.
+
+``--case dualsphysics`` runs instead (``--case all``: as well) the matched DualSPHysics case, its
+2-D validation dam break CaseDambreakVal2D at dp = 0.005 m (:func:`dualsphysics_scene`), timed over
+its whole first 0.03 s at 1 and 2 threads after waiting for idle CPUs, against the issue's
+anchors for DualSPHysics' CPU solver; it writes ``DIR/bench/dualsphysics.{json,md}``.
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ from sphlab.engine import build_simulation  # sets GOMP_SPINCOUNT before the eng
 from sphlab import _engine
 from sphlab.io import write_dataset
 from sphlab.provenance import provenance_attrs
-from sphlab.scene import Domain, Fluid, Physics, Scene, SoundSpeed, Wall
+from sphlab.scene import ArtificialViscosity, Domain, Fluid, Output, Physics, Scene, SoundSpeed, Wall
 from sphlab.studies import dambreak
 
 PHASES = ("sort", "interaction", "integration", "probes")
@@ -78,6 +83,148 @@ def still_water_scene(n: int, integrator: str) -> Scene:
                  hydrostatic_surface=depth, parameters={"side_particles": n, "depth_particles": nz})
 
 
+# DualSPHysics v5.4's 2-D validation dam break (examples/main/01_DamBreak/CaseDambreakVal2D) at
+# dp = 0.005 m and the issue's anchors for its CPU solver on this 2-core machine kind.
+DUALSPHYSICS = {
+    "case": "CaseDambreakVal2D", "particle_spacing": 0.005, "column": (1.0, 2.0), "tank": (4.0, 3.0),
+    "smoothing_length_factor": 1.414, "alpha": 0.02, "delta": 0.1, "courant": 0.2, "sound_speed_coefficient": 20.0,
+    "end_time": 0.03, "particles": 82001, "steps": 1885,
+    "particle_steps_per_s": {1: 1.65e6, 2: 3.2e6}, "range_2_threads": (3.1e6, 3.3e6), "target_2_threads": 4.8e6,
+}
+# Wall rows: the rows within 2h = 2.83 dp of the first fluid row (at dp and 2 dp; a third row would
+# be at 3 dp, outside the support), so the nearest fluid particle still has a full support.
+# geometry.wall_layers rounds 2h/dp up (3 rows); DualSPHysics' case has a single row.
+DUALSPHYSICS_WALL_LAYERS = 2
+
+
+def dualsphysics_scene(particle_spacing: float = DUALSPHYSICS["particle_spacing"],
+                       end_time: float = DUALSPHYSICS["end_time"]) -> Scene:
+    """The matched DualSPHysics dam break: a 1 m x 2 m column in an open-top 4 m x 3 m tank,
+    Wendland kernel, h/dp = 1.414, artificial viscosity alpha = 0.02, delta = 0.1 density diffusion
+    (Fourtakas form, as DualSPHysics' DDT type 2), Verlet, CFL 0.2, c_s = 20 sqrt(g 2 m),
+    hydrostatic initial density; diagnostics every 0.01 s, no probes."""
+    d = DUALSPHYSICS
+    dp, (a, height), (length, tank_height) = particle_spacing, d["column"], d["tank"]
+    layers = DUALSPHYSICS_WALL_LAYERS
+    pad = (layers + 1) * dp
+    return Scene(
+        name="dambreak_dualsphysics_2d", particle_spacing=dp, smoothing_length_factor=d["smoothing_length_factor"],
+        domain=Domain((-pad, -pad), (length + pad, tank_height + pad)),
+        physics=Physics(sound_speed=SoundSpeed(math.sqrt(G * height), d["sound_speed_coefficient"]),
+                        viscosity=ArtificialViscosity(d["alpha"]), density_diffusion=d["delta"],
+                        courant=d["courant"], kernel="wendland", integrator="verlet"),
+        end_time=end_time, fluids=[Fluid(geometry.box((0.0, 0.0), (a, height), dp))],
+        walls=[Wall(geometry.tank_walls((0.0, 0.0), (length, tank_height), dp, layers, open_top=True), name="tank")],
+        hydrostatic_surface=height, output=Output(diagnostics_interval=min(0.01, end_time)),
+        parameters={"matches": d["case"], "particle_spacing": dp, "wall_layers": layers})
+
+
+def time_full_run(scene: Scene, threads: int) -> dict[str, Any]:
+    """Build a fresh simulation and time it from t = 0 to the scene's end time (all its steps)."""
+    gc.collect()
+    load = os.getloadavg()[0]
+    sim = build_simulation(scene, threads).simulation
+    before = sim.timings()
+    cpu0 = _cpu_seconds()
+    start = time.perf_counter()
+    sim.advance(scene.end_time)
+    wall = time.perf_counter() - start
+    cpu = _cpu_seconds() - cpu0
+    after = sim.timings()
+    n, steps = len(sim.fields()["position"]), sim.step
+    del sim
+    gc.collect()
+    return {"particles": n, "fluid_particles": sum(len(f.points) for f in scene.fluids), "threads": threads,
+            "steps": steps, "wall_time": wall, "phase_time": [after[p] - before[p] for p in PHASES],
+            "particle_steps_per_s": n * steps / wall, "cost_ns": 1e9 * wall / (n * steps), "load_1min": load,
+            "cpu_share": cpu / (wall * threads), "simulated_time": scene.end_time}
+
+
+def dualsphysics_case(threads: Sequence[int], repeats: int, wait: float, quick: bool = False) -> list[dict[str, Any]]:
+    """The matched DualSPHysics dam break timed over its whole 0.03 s at each thread count (fastest
+    of ``repeats`` interleaved runs, each after waiting up to ``wait`` s for idle CPUs); ``quick``
+    runs a coarse version (dp = 0.02 m, 0.005 s) of the same scene."""
+    from sphlab.bench_scaling import wait_idle  # imports this module: import here, not at the top
+
+    scene = dualsphysics_scene(0.02, 0.005) if quick else dualsphysics_scene()
+    best: dict[int, dict[str, Any]] = {}
+    for _ in range(repeats):
+        for t in threads:
+            idle = wait_idle(t - 0.3, wait)
+            rec = {**time_full_run(scene, t), "idle_cpus": idle}
+            print(f"  dualsphysics: N={rec['particles']} threads={t} steps={rec['steps']} {rec['wall_time']:.2f} s "
+                  f"{rec['particle_steps_per_s'] / 1e6:.2f} Mpart-steps/s (load {rec['load_1min']:.2f}, "
+                  f"{idle:.2f} CPUs idle before, CPU share {rec['cpu_share']:.2f})", flush=True)
+            if t not in best or rec["wall_time"] < best[t]["wall_time"]:
+                best[t] = rec
+    fluid_nb, all_nb = mean_neighbours(scene)
+    d = DUALSPHYSICS
+    for rec in best.values():
+        rec.update(mean_neighbours=fluid_nb, mean_neighbours_all=all_nb,
+                   interactions_per_s=rec["particles"] * all_nb * rec["steps"] / rec["wall_time"],
+                   speedup=best[min(best)]["wall_time"] / rec["wall_time"] if min(best) == 1 else math.nan,
+                   dualsphysics_particle_steps_per_s=d["particle_steps_per_s"].get(rec["threads"], math.nan),
+                   particles_vs_dualsphysics=rec["particles"] / d["particles"] - 1.0,
+                   steps_vs_dualsphysics=rec["steps"] / d["steps"] - 1.0)
+        rec["ratio_to_dualsphysics"] = rec["particle_steps_per_s"] / rec["dualsphysics_particle_steps_per_s"]
+        rec["ratio_to_target"] = (rec["particle_steps_per_s"] / d["target_2_threads"]
+                                  if rec["threads"] == 2 else math.nan)
+    return [best[t] for t in sorted(best)]
+
+
+def dualsphysics_markdown(records: list[dict[str, Any]], quick: bool) -> str:
+    """The DualSPHysics comparison as a Markdown report."""
+    d = DUALSPHYSICS
+    lo, hi = d["range_2_threads"]
+    lines = [f"# sphlab on DualSPHysics' {d['case']} (dp = {d['particle_spacing']} m, first {d['end_time']} s)"
+             + (" - QUICK coarse version (dp = 0.02 m, 0.005 s), not the matched case" if quick else ""), "",
+             "| threads | N (DualSPHysics 82001) | steps (DualSPHysics 1885) | wall (s) | Mpart-steps/s | "
+             "DualSPHysics Mpart-steps/s | sphlab / DualSPHysics | / target 4.8e6 | Minteract/s | neighbours "
+             "fluid/all | sort/inter/integ/probes % | speed-up | load | idle CPUs | CPU share |",
+             "|" + "---|" * 15]
+    for r in records:
+        split = "/".join(f"{100 * t / r['wall_time']:.0f}" for t in r["phase_time"])
+        dsph = (f"{d['particle_steps_per_s'][1] / 1e6:.2f}" if r["threads"] == 1 else
+                f"{lo / 1e6:.1f}-{hi / 1e6:.1f}" if r["threads"] == 2 else "-")
+        ratio = (f"{r['particle_steps_per_s'] / hi:.2f}-{r['particle_steps_per_s'] / lo:.2f}" if r["threads"] == 2
+                 else f"{r['ratio_to_dualsphysics']:.2f}")
+        target = f"{r['ratio_to_target']:.2f}" if r["threads"] == 2 else "-"
+        lines.append(f"| {r['threads']} | {r['particles']} ({100 * r['particles_vs_dualsphysics']:+.1f} %) | "
+                     f"{r['steps']} ({100 * r['steps_vs_dualsphysics']:+.1f} %) | {r['wall_time']:.2f} | "
+                     f"{r['particle_steps_per_s'] / 1e6:.2f} | {dsph} | {ratio} | {target} | "
+                     f"{r['interactions_per_s'] / 1e6:.1f} | {r['mean_neighbours']:.1f}/{r['mean_neighbours_all']:.1f} | "
+                     f"{split} | {r['speedup']:.2f} | {r['load_1min']:.2f} | {r['idle_cpus']:.2f} | "
+                     f"{r['cpu_share']:.2f} |")
+    lines += ["", f"- scene: fluid {d['column'][0]:g} m x {d['column'][1]:g} m ({records[0]['fluid_particles']} "
+              f"particles) in an open-top {d['tank'][0]:g} m x {d['tank'][1]:g} m tank with "
+              f"{DUALSPHYSICS_WALL_LAYERS} wall rows (DualSPHysics: one row, 80000 fluid + 2001 boundary); "
+              f"Wendland, h/dp = {d['smoothing_length_factor']}, artificial viscosity alpha = {d['alpha']}, "
+              f"delta = {d['delta']} (Fourtakas), Verlet (Euler step every 10 steps; DualSPHysics: 40), "
+              f"CFL {d['courant']}, c_s = {d['sound_speed_coefficient']:g} sqrt(g 2 m), hydrostatic start",
+              "- timed: the whole run from t = 0 to the end time (every step), scene building excluded; fastest of "
+              "the interleaved repeats; speed-up = 1-thread wall / this wall; 2-thread ratio to DualSPHysics given "
+              "against its 3.1-3.3e6 range; neighbours within 2h at t = 0, self included; CPU share = process CPU "
+              "time / (wall x threads), near 1 when nothing else ran"]
+    return "\n".join(lines)
+
+
+def write_dualsphysics(records: list[dict[str, Any]], out: Path, quick: bool, attrs: dict[str, Any]) -> tuple[Path, Path]:
+    """DIR/bench/dualsphysics.{json,md}."""
+    import json
+
+    bench_dir = out / "bench"
+    bench_dir.mkdir(parents=True, exist_ok=True)
+    md = dualsphysics_markdown(records, quick)
+    md += (f"\n- machine: {attrs.get('cpu_model')}, {attrs.get('cpu_count')} CPUs; engine flags "
+           f"`{attrs.get('compiler_flags')}`; git {attrs.get('git_commit', '?')}\n")
+    js, mdp = bench_dir / "dualsphysics.json", bench_dir / "dualsphysics.md"
+    js.write_text(json.dumps({"dualsphysics": DUALSPHYSICS | {"particle_steps_per_s": {
+        str(k): v for k, v in DUALSPHYSICS["particle_steps_per_s"].items()}}, "quick": quick,
+        "records": records, "attrs": attrs}, indent=1, default=str))
+    mdp.write_text(md)
+    return js, mdp
+
+
 def default_steps(n: int, quick: bool) -> int:
     """Timed steps: ~200 at 1e4 particles, ~50 at 1e5, ~13 at 1e6 (10 in quick mode)."""
     return 10 if quick else max(10, round(200 * (1e4 / n) ** 0.6))
@@ -117,9 +264,11 @@ def time_case(scene: Scene, threads: int, steps: int, warmup: int) -> dict[str, 
     run_steps(warmup)
     rss = _rss_bytes() - rss0
     before, s0 = sim.timings(), sim.step
+    cpu0 = _cpu_seconds()
     start = time.perf_counter()
     run_steps(steps)
     wall = time.perf_counter() - start
+    cpu = _cpu_seconds() - cpu0
     after = sim.timings()
     n = len(sim.fields()["position"])
     done = sim.step - s0
@@ -129,7 +278,14 @@ def time_case(scene: Scene, threads: int, steps: int, warmup: int) -> dict[str, 
             "steps": done, "wall_time": wall, "phase_time": [after[p] - before[p] for p in PHASES],
             "particle_steps_per_s": n * done / wall, "cost_ns": 1e9 * wall / (n * done),
             "peak_rss_per_particle": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0 / n,
-            "rss_increase_per_particle": rss / n, "integrator": scene.physics.integrator, "load_1min": load}
+            "rss_increase_per_particle": rss / n, "integrator": scene.physics.integrator, "load_1min": load,
+            "cpu_share": cpu / (wall * threads)}
+
+
+def _cpu_seconds() -> float:
+    """User + system CPU time of this process (all its threads) so far."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
 
 
 def best_of(variants: dict[str, tuple[Scene, int]], steps: int, repeats: int, extra: dict[str, dict[str, Any]],
@@ -300,7 +456,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--threads", default="1,2", help="thread counts, 1 first")
     ap.add_argument("--repeats", type=int, default=None,
                     help="interleaved repeats per case, fastest kept (default 2; 1 with --quick)")
+    ap.add_argument("--case", choices=("engine", "dualsphysics", "all"), default="engine",
+                    help="engine: the throughput cases above (default); dualsphysics: only the matched DualSPHysics "
+                         "dam break; all: both")
+    ap.add_argument("--wait-idle", type=float, default=None,
+                    help="dualsphysics case: before each run wait up to this many s for enough idle CPUs "
+                         "(default 60; 0 with --quick)")
     args = ap.parse_args(argv)
+    if args.case in ("dualsphysics", "all"):
+        run_dualsphysics(args)
+        if args.case == "dualsphysics":
+            return 0
     sizes = [float(s) for s in (args.sizes or ("2e3,1e4" if args.quick else "1e4,1e5,1e6")).split(",")]
     size_3d = args.size_3d or (2e3 if args.quick else 1e5)
     physics_size = args.physics_size or (2e3 if args.quick else 1e5)
@@ -334,6 +500,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"full / inviscid time ratio: {float(ds['physics_time_ratio']):.3f}")
     print(f"load average at end: {end_load[0]:.2f}; wrote {args.out / 'bench_engine.nc'} and .png")
     return 0
+
+
+def run_dualsphysics(args: argparse.Namespace) -> None:
+    """The --case dualsphysics part of main: time, print and write DIR/bench/dualsphysics.{json,md}."""
+    threads = [int(t) for t in args.threads.split(",")]
+    repeats = max(1, args.repeats or (1 if args.quick else 2))
+    wait = args.wait_idle if args.wait_idle is not None else (0.0 if args.quick else 60.0)
+    load = os.getloadavg()
+    print(f"DualSPHysics case: load average at start {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+    start = time.perf_counter()
+    records = dualsphysics_case(threads, repeats, wait, args.quick)
+    attrs = provenance_attrs({"threads": threads, "repeats": repeats, "wait_idle": wait, "quick": args.quick},
+                             max(threads), time.perf_counter() - start, extra={
+                                 **machine_info(), "load_average_start": list(load),
+                                 "load_average_end": list(os.getloadavg()),
+                                 "physics": repr(dualsphysics_scene(0.05, 0.001).physics)})
+    js, md = write_dualsphysics(records, args.out, args.quick, attrs)
+    print(md.read_text())
+    print(f"wrote {js} and {md}")
 
 
 if __name__ == "__main__":

@@ -91,7 +91,10 @@ def _run_sweep(name: str, preset: str, axes: dict, overrides: dict, args) -> int
 
 def _cmd_sweep(args) -> int:
     try:
-        return _run_sweep(args.name, args.preset, _axes(args.axis), _overrides(args.set), args)
+        overrides = _overrides(args.set)
+        if getattr(args, "case", None) is not None:
+            overrides["case"] = args.case
+        return _run_sweep(args.name, args.preset, _axes(args.axis), overrides, args)
     except ConnectionError as err:
         print(f"sphlab sweep: {err}", file=sys.stderr)
         return 2

@@ -1,0 +1,60 @@
+"""The matched DualSPHysics case of ``python -m sphlab.bench --case dualsphysics``: its scene
+(particle count, physics settings) and the code path of a coarse quick run, not its timings."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from sphlab import bench
+from sphlab.scene import ArtificialViscosity
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return bench.dualsphysics_scene()
+
+
+def test_particle_count_matches_dualsphysics(scene):
+    fluid = sum(len(f.points) for f in scene.fluids)
+    total = fluid + sum(len(w.points) for w in scene.walls)
+    assert fluid == 80_000  # 1 m x 2 m at dp = 0.005 m
+    assert abs(total / 82_001 - 1.0) < 0.03, total
+
+
+def test_physics_settings(scene):
+    p = scene.physics
+    assert scene.particle_spacing == 0.005
+    assert scene.smoothing_length_factor == 1.414
+    assert math.isclose(scene.smoothing_length, 1.414 * 0.005)
+    assert p.kernel == "wendland" and p.integrator == "verlet"
+    assert isinstance(p.viscosity, ArtificialViscosity) and p.viscosity.alpha == 0.02
+    assert p.density_diffusion == 0.1 and p.courant == 0.2
+    assert math.isclose(p.sound_speed_value, 20.0 * math.sqrt(9.81 * 2.0))
+    assert scene.end_time == 0.03
+    assert not scene.probes  # nothing beyond the solver is timed
+    # The acoustic step limit sets the step count: ~0.03 s / (CFL h / c_s), DualSPHysics took 1 885.
+    steps = scene.end_time / (p.courant * scene.smoothing_length / p.sound_speed_value)
+    assert abs(steps / 1885 - 1.0) < 0.02, steps
+
+
+def test_walls_cover_the_support(scene):
+    """Two wall rows: the third would lie 3 dp from the first fluid row, beyond 2h = 2.83 dp."""
+    assert bench.DUALSPHYSICS_WALL_LAYERS * scene.particle_spacing < 2 * scene.smoothing_length
+    assert (bench.DUALSPHYSICS_WALL_LAYERS + 1) * scene.particle_spacing > 2 * scene.smoothing_length
+
+
+def test_quick_run_writes_report(tmp_path):
+    assert bench.main(["--case", "dualsphysics", "--quick", "--out", str(tmp_path)]) == 0
+    doc = json.loads((tmp_path / "bench" / "dualsphysics.json").read_text())
+    recs = doc["records"]
+    assert [r["threads"] for r in recs] == [1, 2]
+    for r in recs:
+        assert r["steps"] > 10 and r["particle_steps_per_s"] > 0
+        assert math.isclose(r["simulated_time"], 0.005)
+        assert 18 < r["mean_neighbours"] < 23  # about 21 within 2h = 2.83 dp (self included)
+        assert math.isfinite(r["ratio_to_dualsphysics"])
+    assert recs[0]["steps"] == recs[1]["steps"]  # the thread count does not change the run
+    assert "CaseDambreakVal2D" in (tmp_path / "bench" / "dualsphysics.md").read_text()
