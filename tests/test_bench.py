@@ -42,7 +42,7 @@ def test_files_and_variables(quick):
         assert "long_name" in ds[name].attrs
     for name in ("cpu_model", "cpu_count", "compiler_flags", "load_average_start", "git_commit"):
         assert name in ds.attrs, name
-    assert set(ds["scene"].values) == {"dambreak_2d", "still_water_3d"}
+    assert set(ds["scene"].values) == {"dambreak_2d", "still_water_3d", "dambreak_3d"}
     assert set(ds["physics"].values) == {"full", "inviscid"}
     assert set(ds["integrator"].values) == {"verlet"}
     assert set(ds["threads"].values.tolist()) == {1, 2}

@@ -1,7 +1,8 @@
 """Engine throughput benchmark: ``python -m sphlab.bench --out DIR [--quick] [--sizes 1e4,1e5,1e6] [--case C]``.
 
 Times a fixed number of steps (after a short warm-up) of the 2-D dam break at several sizes and
-of a 3-D tank of still water, each with 1 and 2 threads, plus the dam break with full physics
+of a 3-D tank of still water and a 3-D dam break (about 2e5 particles), each with 1 and 2 threads,
+plus the dam break with full physics
 (artificial viscosity + density diffusion) against its inviscid, diffusion-free specialisation.
 The throughput cases use the Verlet integrator (one interaction pass per step, as DualSPHysics'
 reference numbers). Writes ``DIR/bench_engine.nc`` and ``DIR/bench_engine.png`` and prints a
@@ -37,7 +38,7 @@ from sphlab.provenance import provenance_attrs
 from sphlab.scene import ArtificialViscosity, Domain, Fluid, Output, Physics, Scene, SoundSpeed, Wall
 from sphlab.studies import dambreak
 
-PHASES = ("sort", "interaction", "integration", "probes")
+PHASES = ("sort", "interaction", "integration", "probes", "open_boundaries")
 H_FACTOR = 1.3
 LAYERS = geometry.wall_layers(1.0, H_FACTOR)  # boundary layers at h/dx = 1.3
 G = 9.81
@@ -68,6 +69,26 @@ def dambreak_scene(resolution: int, integrator: str, inviscid: bool = False) -> 
     if inviscid:
         scene.physics = dataclasses.replace(scene.physics, viscosity=None, density_diffusion=None)
     return scene
+
+
+def dambreak_3d_scene(r: int, integrator: str) -> Scene:
+    """3-D dam break: a column a x a x 2a (a = r dx) at one end of an open tank 4a long, a wide
+    and 3a high (the 2-D case extruded over one column width), h/dx = 1.3."""
+    dx = 0.01
+    a = r * dx
+    pad = (LAYERS + 1) * dx
+    return Scene(name="dambreak_3d", particle_spacing=dx, smoothing_length_factor=H_FACTOR,
+                 domain=Domain((-pad,) * 3, (4 * a + pad, a + pad, 3 * a + pad)),
+                 physics=Physics(sound_speed=SoundSpeed(math.sqrt(G * 2 * a), 10.0), integrator=integrator),
+                 end_time=1.0, fluids=[Fluid(geometry.box((0, 0, 0), (a, a, 2 * a), dx))],
+                 walls=[Wall(geometry.tank_walls((0, 0, 0), (4 * a, a, 3 * a), dx, LAYERS))],
+                 hydrostatic_surface=2 * a, parameters={"column_particles": r})
+
+
+def dambreak_3d_count(r: int) -> int:
+    """Total particles of :func:`dambreak_3d_scene` at resolution r."""
+    scene = dambreak_3d_scene(r, "verlet")
+    return sum(len(p.points) for p in [*scene.fluids, *scene.walls])
 
 
 def still_water_scene(n: int, integrator: str) -> Scene:
@@ -320,7 +341,7 @@ def throughput_cases(name: str, scene: Scene, threads: Sequence[int], quick: boo
 
 
 def run_cases(sizes: Sequence[float], size_3d: float, physics_size: float, threads: Sequence[int],
-              quick: bool, repeats: int) -> list[dict[str, Any]]:
+              quick: bool, repeats: int, size_dambreak_3d: float = 0.0) -> list[dict[str, Any]]:
     """Run every case, smallest first (so the process peak RSS tracks the current size)."""
     plan: list[tuple[int, Callable[[], list[dict[str, Any]]]]] = []
     for r in sorted({nearest(dambreak_count, s) for s in sizes}):
@@ -329,6 +350,10 @@ def run_cases(sizes: Sequence[float], size_3d: float, physics_size: float, threa
     n3 = nearest(still_water_count, size_3d)
     plan.append((still_water_count(n3), lambda: throughput_cases("still_water_3d", still_water_scene(n3, "verlet"),
                                                                  threads, quick, repeats)))
+    if size_dambreak_3d:
+        r3 = nearest(dambreak_3d_count, size_dambreak_3d)
+        plan.append((dambreak_3d_count(r3), lambda: throughput_cases("dambreak_3d", dambreak_3d_scene(r3, "verlet"),
+                                                                     threads, quick, repeats)))
     rp = nearest(dambreak_count, physics_size)
     plan.append((dambreak_count(rp), lambda: physics_cases(rp, threads[0], quick, repeats)))
     records: list[dict[str, Any]] = []
@@ -423,7 +448,7 @@ def plot(records: list[dict[str, Any]], path: Path) -> None:
 
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.5))
     thr = [r for r in records if r["group"] == "throughput"]
-    for scene, marker in (("dambreak_2d", "o-"), ("still_water_3d", "s")):
+    for scene, marker in (("dambreak_2d", "o-"), ("still_water_3d", "s"), ("dambreak_3d", "^")):
         for t in sorted({r["threads"] for r in thr}):
             rs = sorted((r for r in thr if r["scene"] == scene and r["threads"] == t), key=lambda r: r["particles"])
             if rs:
@@ -452,6 +477,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="tiny sizes (~2e3 and ~1e4 particles), few steps")
     ap.add_argument("--sizes", default=None, help="2-D dam-break sizes, e.g. 1e4,1e5,1e6")
     ap.add_argument("--size-3d", type=float, default=None, help="3-D still-water size (default 1e5)")
+    ap.add_argument("--size-dambreak-3d", type=float, default=None, help="3-D dam-break size (default 2e5)")
     ap.add_argument("--physics-size", type=float, default=None, help="full-vs-inviscid size (default 1e5)")
     ap.add_argument("--threads", default="1,2", help="thread counts, 1 first")
     ap.add_argument("--repeats", type=int, default=None,
@@ -469,6 +495,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
     sizes = [float(s) for s in (args.sizes or ("2e3,1e4" if args.quick else "1e4,1e5,1e6")).split(",")]
     size_3d = args.size_3d or (2e3 if args.quick else 1e5)
+    size_db3 = args.size_dambreak_3d or (2e3 if args.quick else 2e5)
     physics_size = args.physics_size or (2e3 if args.quick else 1e5)
     threads = [int(t) for t in args.threads.split(",")]
     load = os.getloadavg()
@@ -478,10 +505,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                       "and thread speed-ups understated", stacklevel=1)
     start = time.perf_counter()
     repeats = max(1, args.repeats or (1 if args.quick else 2))
-    records = run_cases(sizes, size_3d, physics_size, threads, args.quick, repeats)
+    records = run_cases(sizes, size_3d, physics_size, threads, args.quick, repeats, size_db3)
     wall = time.perf_counter() - start
     end_load = os.getloadavg()
-    options = {"sizes": sizes, "size_3d": size_3d, "physics_size": physics_size, "threads": threads,
+    options = {"sizes": sizes, "size_3d": size_3d, "size_dambreak_3d": size_db3, "physics_size": physics_size,
+               "threads": threads,
                "quick": args.quick, "repeats": repeats, "smoothing_length_factor": H_FACTOR}
     attrs = provenance_attrs(options, max(threads), wall, extra={
         **machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
