@@ -164,9 +164,36 @@ def test_snapshots_pad_varying_particle_counts(tmp_path):
     assert files[0].stat().st_size < files[1].stat().st_size  # padding is not written
 
 
-def test_checkpoints_refuse_open_boundaries(tmp_path):
-    with pytest.raises(SceneError, match="open boundaries"):
-        run(open_channel(end_time=0.1), progress=False, checkpoint_every=0.05, checkpoint_path=tmp_path / "c.npz")
+def test_resume_from_a_checkpoint_is_bitwise_identical(tmp_path, monkeypatch):
+    """The particle count, new ids and the inlet/outlet counters survive a checkpoint."""
+    import xarray as xr
+
+    from sphlab import checkpoint
+
+    def scene():
+        s = open_channel(walls=True, outlet_mode="extrapolate", inlet_density="continuity", end_time=0.3)
+        s.output.snapshot_times = [0.3]
+        return s
+
+    full = run(scene(), threads=2, progress=False, checkpoint_every=0.1, checkpoint_path=tmp_path / "a.nc")
+    path = tmp_path / "b.nc"
+    real_save = checkpoint.save
+
+    def save_then_die(*args, **kwargs):  # a crash right after the first checkpoint
+        real_save(*args, **kwargs)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(checkpoint, "save", save_then_die)
+    with pytest.raises(KeyboardInterrupt):
+        run(scene(), threads=2, progress=False, checkpoint_every=0.1, checkpoint_path=path)
+    monkeypatch.setattr(checkpoint, "save", real_save)
+    saved = checkpoint.load(path)
+    assert saved.clock["open_boundaries"]["counters"][0][0] > 0  # particles were created before the save
+    resumed = run(scene(), threads=2, progress=False, checkpoint_every=0.1, checkpoint_path=path, resume_from=path)
+    keep = [v for v in full.data_vars if not v.startswith("time_")]
+    for v in keep:
+        np.testing.assert_array_equal(full[v].values, resumed[v].values, err_msg=v)
+    assert int(full.particle_count.values[-1]) == int(resumed.particle_count.values[-1])
 
 
 # --- bad input -------------------------------------------------------------------------------

@@ -3,6 +3,8 @@
 #include "common.hpp"
 #include "sphlab/solver/simulation.hpp"
 
+#include <tuple>
+
 namespace sphlab::bindings {
 
 namespace {
@@ -114,6 +116,30 @@ void bind_simulation_dim(py::module_& m, const std::string& suffix) {
             return out;
         }, "Per zone totals since t = 0: particles created/deleted, fluid mass in/out (kg, per m in 2-D).")
         .def_property_readonly("stray_buffer_deleted", [](S& s) { return s.open_boundaries().stray_deleted(); })
+        .def("open_boundary_state", [](S& s) {
+            py::dict d;
+            d["next_id"] = s.open_boundaries().next_id();
+            d["stray_deleted"] = s.open_boundaries().stray_deleted();
+            py::list zones;
+            for (const auto& c : s.open_boundaries().counters())
+                zones.append(py::make_tuple(c.created, c.deleted, c.mass_in, c.mass_out));
+            d["counters"] = zones;
+            return d;
+        }, "Open-boundary bookkeeping for checkpoints: next id, stray deletions, per-zone counters.")
+        .def("restore_open_boundaries", [](S& s, std::int64_t next_id, std::int64_t stray,
+                                           const std::vector<std::tuple<std::int64_t, std::int64_t, Real, Real>>& counters) {
+            auto& ob = s.open_boundaries();
+            if (counters.size() != ob.counters().size())
+                throw std::invalid_argument("counters: the checkpoint was written for a scene with other open boundaries");
+            ob.set_next_id(next_id);
+            ob.set_stray_deleted(stray);
+            for (std::size_t z = 0; z < counters.size(); ++z) {
+                auto& c = ob.counters()[z];
+                std::tie(c.created, c.deleted, c.mass_in, c.mass_out) = counters[z];
+            }
+        }, py::arg("next_id"), py::arg("stray_deleted"), py::arg("counters"))
+        .def("resize_particles", &S::resize_particles, py::arg("count"),
+             "Set the particle count (checkpoint restore of open-boundary scenes); then write every field.")
         .def("set_diagnostics_interval", &S::set_diagnostics_interval, py::arg("interval"))
         .def("add_point_probes", [](S& s, const std::string& name, const py::array_t<Real, py::array::c_style | py::array::forcecast>& points,
                                     const Vec<Dim>& velocity, Real interval) {

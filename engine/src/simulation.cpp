@@ -180,6 +180,14 @@ void Simulation<Dim>::add_open_boundary(const OpenBoundaryZone<Dim>& zone) {
 }
 
 template <int Dim>
+void Simulation<Dim>::resize_particles(std::size_t n) {
+    require(!open_.empty(), "resize_particles", "only scenes with open boundaries change their particle count");
+    require(n > 0, "resize_particles", "needs at least one particle");
+    if (n > ps_.position.capacity()) ps_.reserve(2 * n);
+    ps_.resize(n);
+}
+
+template <int Dim>
 void Simulation<Dim>::update_open_boundaries() {
     if (open_.empty()) return;
     const double t0 = omp_get_wtime();

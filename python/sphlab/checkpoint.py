@@ -77,6 +77,15 @@ def load(path: str | Path) -> Checkpoint:
 
 def restore(simulation, checkpoint: Checkpoint) -> None:
     """Write the checkpoint's state into a freshly built simulation of the same scene."""
+    c = checkpoint.clock
+    ob = c.get("open_boundaries")
+    if ob is not None:  # the particle count changes with open boundaries: take the saved one
+        simulation.resize_particles(len(checkpoint.fields["particle_id"]))
+        try:
+            simulation.restore_open_boundaries(int(ob["next_id"]), int(ob["stray_deleted"]),
+                                               [tuple(z) for z in ob["counters"]])
+        except (ValueError, KeyError, TypeError) as err:
+            raise CheckpointError(f"checkpoint open-boundary state does not fit this scene: {err}") from err
     views = simulation.fields()
     for name in STATE_FIELDS:
         saved = checkpoint.fields[name]
@@ -84,5 +93,4 @@ def restore(simulation, checkpoint: Checkpoint) -> None:
             raise CheckpointError(f"checkpoint field {name!r} has shape {saved.shape}, the scene {views[name].shape}: "
                                   "it was written for another scene")
         views[name][...] = saved
-    c = checkpoint.clock
     simulation.restore_clock(c["time"], c["last_dt"], c["step"], c["verlet_counter"], c["next_sample_times"])

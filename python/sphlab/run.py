@@ -15,7 +15,7 @@ import xarray as xr
 from tqdm.auto import tqdm
 
 from sphlab.engine import KIND_NAMES, EngineHandle, build_simulation
-from sphlab.errors import BlowUpError, SceneError
+from sphlab.errors import BlowUpError
 from sphlab.provenance import provenance_attrs
 from sphlab.scene import ElevationProbes, LayerForce, PointProbes, Scene
 
@@ -224,9 +224,6 @@ def run(scene: Scene, threads: int | None = None, progress: bool = True, checkpo
     """
     from sphlab import checkpoint as ckpt
 
-    if scene.open_boundaries and (checkpoint_every or resume_from is not None):
-        raise SceneError("checkpoint_every/resume_from: checkpoints do not support open boundaries yet (the "
-                         "particle count and the inlet counters are not saved); run without checkpoints")
     handle = build_simulation(scene, threads)
     sim = handle.simulation
     rec = _Recorder(handle)
@@ -256,7 +253,10 @@ def run(scene: Scene, threads: int | None = None, progress: bool = True, checkpo
                 rec.snapshots.append((float(sim.time), snapshot(handle)))
             if sim.time >= next_checkpoint * (1 - 1e-12) and sim.time < end * (1 - 1e-12):
                 meta = {**(checkpoint_meta or {}), "wall_time_s": wallclock.perf_counter() - start}
-                ckpt.save(checkpoint_path, sim.fields(), sim.clock(), rec.state(), meta)
+                clock = sim.clock()
+                if scene.open_boundaries:
+                    clock["open_boundaries"] = sim.open_boundary_state()
+                ckpt.save(checkpoint_path, sim.fields(), clock, rec.state(), meta)
                 next_checkpoint += checkpoint_every
     except BlowUpError as err:
         rec.collect()

@@ -71,6 +71,7 @@ public:
     std::vector<OpenBoundaryCounters>& counters() { return counters_; }
     std::int64_t next_id() const { return next_id_; }
     std::int64_t stray_deleted() const { return stray_deleted_; }
+    void set_stray_deleted(std::int64_t n) { stray_deleted_ = n; }
     void set_next_id(std::int64_t id) { next_id_ = id; }
 
     // Adds a zone after checking it against the kernel support and the domain; throws

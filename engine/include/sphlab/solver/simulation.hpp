@@ -81,6 +81,9 @@ public:
     // Adds an inlet or outlet (Sec. 6.1); its buffer particles must already be in the particle set.
     void add_open_boundary(const OpenBoundaryZone<Dim>& zone);
     OpenBoundaries<Dim>& open_boundaries() { return open_; }
+    // Checkpoints of open-boundary scenes: the particle count changes, so a restore first sets it
+    // (new entries are zero until the saved fields are written into them).
+    void resize_particles(std::size_t n);
     void set_diagnostics_interval(Real interval);
     std::vector<PointProbeGroup<Dim>>& point_probes() { return point_probes_; }
     std::vector<ElevationProbeGroup<Dim>>& elevation_probes() { return elevation_probes_; }
