@@ -25,14 +25,6 @@ def _frame(p: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, float]:
     return s_hat, n_hat, angle
 
 
-def _rates(raw: xr.Dataset, t: np.ndarray, w: np.ndarray) -> dict[str, float]:
-    out = {}
-    for name in raw["open_boundary"].values:
-        var = "open_mass_in" if name == "nozzle" else "open_mass_out"
-        out[str(name)] = float(np.polyfit(t[w], raw[var].sel(open_boundary=name).values[w], 1)[0])
-    return out
-
-
 def analyse_square(raw: xr.Dataset, p: dict[str, Any]) -> xr.Dataset:
     with warnings.catch_warnings():  # grid cells and probes the fluid never reached stay NaN
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -40,7 +32,7 @@ def analyse_square(raw: xr.Dataset, p: dict[str, Any]) -> xr.Dataset:
 
 
 def _analyse_square(raw: xr.Dataset, p: dict[str, Any]) -> xr.Dataset:
-    from sphlab.studies.jet import _snapshots_in, _steady
+    from sphlab.studies.jet import _snapshots_in, _steady, boundary_rates
 
     d, U, dx = float(p["jet_width"]), float(p["speed"]), float(p["particle_spacing"])
     ts, q = d / U, 0.5 * RHO * U * U
@@ -65,8 +57,7 @@ def _analyse_square(raw: xr.Dataset, p: dict[str, Any]) -> xr.Dataset:
     ds["steady_end_T"] = ((), end, attrs("end of the steady window, T = t U/d"))
     ds["steady_found"] = ((), int(steady), attrs("1 if every 1-T block of the window is within 2 % (force) and "
                                                  "1 % (fluid mass) of its mean"))
-    t = raw["time"].values / ts
-    rates = _rates(raw, t, t >= start)
+    rates = boundary_rates(raw, ts, start)
     inflow = rates.pop("nozzle")
     down = sum(v for k, v in rates.items() if k == "minus_y" or k.endswith("_down"))
     up = sum(v for k, v in rates.items() if k == "plus_y" or k.endswith("_up"))

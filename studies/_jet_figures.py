@@ -41,17 +41,20 @@ def draw_case(ds: xr.Dataset, outdir: Path) -> list[Path]:
     ax.legend(fontsize=8)
     ax.set_title(f"steady mean over T = {float(ds['steady_start_T']):.1f}-{float(ds['steady_end_T']):.1f}")
     paths += save(fig, outdir, "fig6_8_cp_plate")
-    paths += _fields(ds, outdir, "")
+    paths += _fields(ds, outdir)
     return paths
 
 
-def _fields(ds: xr.Dataset, outdir: Path, suffix: str) -> list[Path]:
-    paths = []
+def _fields(ds: xr.Dataset, outdir: Path) -> list[Path]:
     fig, ax = plt.subplots(figsize=(7, 3.5))
     _field(ax, ds, "cp_field", "field_x", "field_z", r"$C_p$", vmin=0.0, vmax=1.0, cmap="jet")
     ax.set_xlabel("x / d")
     ax.set_ylabel("z / d")
-    paths += save(fig, outdir, f"fig6_5_cp_field{suffix}")
+    return save(fig, outdir, "fig6_5_cp_field") + _speed_snapshots(ds, outdir, "T = t U/d")
+
+
+def _speed_snapshots(ds: xr.Dataset, outdir: Path, label: str) -> list[Path]:
+    """Fig. 6.4: |u|/U at the stored snapshot times, two panels per row."""
     snaps = ds["speed_snapshots"]
     n = snaps.sizes["snapshot_T"]
     fig, axes = plt.subplots(int(np.ceil(n / 2)), 2, figsize=(9, 2.2 * np.ceil(n / 2)), squeeze=False)
@@ -60,9 +63,8 @@ def _fields(ds: xr.Dataset, outdir: Path, suffix: str) -> list[Path]:
             ax.axis("off")
             continue
         _field(ax, ds.isel(snapshot_T=k), "speed_snapshots", "field_x", "field_z", r"$|u|/U$", 0.0, 1.2, "jet")
-        ax.set_title(f"T = t U/d = {float(snaps['snapshot_T'][k]):.1f}", fontsize=9)
-    paths += save(fig, outdir, f"fig6_4_speed_snapshots{suffix}")
-    return paths
+        ax.set_title(f"{label} = {float(snaps['snapshot_T'][k]):.1f}", fontsize=9)
+    return save(fig, outdir, "fig6_4_speed_snapshots")
 
 
 def draw_sweep(ds: xr.Dataset, outdir: Path) -> list[Path]:
@@ -89,17 +91,7 @@ def draw_sweep(ds: xr.Dataset, outdir: Path) -> list[Path]:
         ax.set_xlabel("x / d")
         ax.set_ylabel("z / d")
         paths += save(fig, outdir, f"fig6_{5 + k}_cp_field_U{U:g}")
-    one = ds.sel(speed=done[0])
-    snaps = one["speed_snapshots"]
-    n = snaps.sizes["snapshot_T"]
-    fig, axes = plt.subplots(int(np.ceil(n / 2)), 2, figsize=(9, 2.2 * np.ceil(n / 2)), squeeze=False)
-    for k, ax in enumerate(axes.ravel()):
-        if k >= n:
-            ax.axis("off")
-            continue
-        _field(ax, one.isel(snapshot_T=k), "speed_snapshots", "field_x", "field_z", r"$|u|/U$", 0.0, 1.2, "jet")
-        ax.set_title(f"U = {done[0]:g} m/s, T = {float(snaps['snapshot_T'][k]):.1f}", fontsize=9)
-    paths += save(fig, outdir, "fig6_4_speed_snapshots")
+    paths += _speed_snapshots(ds.sel(speed=done[0]), outdir, f"U = {done[0]:g} m/s, T")
     return paths
 
 

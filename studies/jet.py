@@ -249,14 +249,22 @@ def theory_force_share(span_d: float) -> float:
     return quad(lambda x: float(analysis.free_streamline_jet_cp(x)), -span_d, span_d, limit=200)[0] / 2.0
 
 
-def _mass_balance(raw: xr.Dataset, ts: float, start: float) -> float:
+def boundary_rates(raw: xr.Dataset, ts: float, start: float) -> dict[str, float]:
+    """Steady mass rate (kg/s) through each open boundary after T = start: the slope of its
+    cumulative inflow (the nozzle) or outflow (the outlets)."""
     t = raw["time"].values / ts
     w = t >= start
-    names = list(raw["open_boundary"].values)
-    rate = lambda v, n: np.polyfit(t[w], raw[v].sel(open_boundary=n).values[w], 1)[0]  # noqa: E731
-    inflow = sum(rate("open_mass_in", n) for n in names if n == "nozzle")
-    outflow = sum(rate("open_mass_out", n) for n in names if n != "nozzle")
-    return float(outflow / inflow)
+    out = {}
+    for name in raw["open_boundary"].values:
+        var = "open_mass_in" if name == "nozzle" else "open_mass_out"
+        out[str(name)] = float(np.polyfit(t[w], raw[var].sel(open_boundary=name).values[w], 1)[0])
+    return out
+
+
+def _mass_balance(raw: xr.Dataset, ts: float, start: float) -> float:
+    rates = boundary_rates(raw, ts, start)
+    inflow = rates.pop("nozzle")
+    return float(sum(rates.values()) / inflow)
 
 
 def _fields_plane(raw: xr.Dataset, p: dict[str, Any], snaps: list[int]) -> xr.Dataset:

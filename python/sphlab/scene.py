@@ -101,9 +101,6 @@ class Body:
 # ---------------------------------------------------------------------------------------------
 # Open boundaries (thesis Sec. 6.1)
 
-FACES = ("-x", "+x", "-y", "+y", "-z", "+z")
-
-
 @dataclass
 class Inlet:
     """An inflow buffer on a planar face of the fluid domain.
