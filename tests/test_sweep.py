@@ -155,3 +155,22 @@ def test_unreachable_scheduler_fails_fast(tmp_path):
     with pytest.raises(ConnectionError, match=address):
         run_sweep(_sweep(), tmp_path, scheduler=address, progress=False)
     assert time.perf_counter() - start < 5
+
+
+def test_points_the_study_leaves_out_are_not_run(tmp_path, monkeypatch):
+    """A grid that is not a full product (the lamina's Table 4.1): the study's in_sweep rule marks
+    the other points "excluded"; they are never run, hold NaN and are not counted as cases."""
+    from sphlab import study
+
+    mod = study.load("dambreak")
+    monkeypatch.setattr(mod, "in_sweep", lambda preset, case: case["resolution"] != 12, raising=False)
+    sweep = Sweep("dambreak", "smoke", {"resolution": [10, 12]}, dict(OVERRIDES))
+    assert [sweep.includes(c) for c in sweep.cases()] == [True, False]
+    ds = run_sweep(sweep, tmp_path, workers=1, **RUN)
+    assert list(ds["status"].values) == ["done", "excluded"]
+    assert ds.attrs["cases"] == 1 and ds.attrs["cases_done"] == 1 and ds.attrs["cases_failed"] == 0
+    assert ds.attrs["cases_excluded"] == 1
+    assert np.isnan(ds["front_resolution"].sel(resolution=12)) and np.isfinite(ds["front_resolution"].sel(resolution=10))
+    assert "not a case" in str(ds["error"].sel(resolution=12).values)
+    done = [json.loads(p.read_text()) for p in (tmp_path / "dambreak" / "sweep").glob("*/case.json")]
+    assert [rec["parameters"]["resolution"] for rec in done] == [10]

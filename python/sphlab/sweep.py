@@ -83,6 +83,13 @@ class Sweep:
         names = list(self.axes)
         return [dict(zip(names, combo)) for combo in itertools.product(*self.axes.values())]
 
+    def includes(self, case: dict[str, Any]) -> bool:
+        """Whether a point of the product is one of the study's cases: a study whose grid is not a
+        full product (e.g. the lamina's Table 4.1) defines ``in_sweep(preset, case) -> bool``; the
+        points it leaves out are not run and appear with status "excluded" (NaN data)."""
+        rule = getattr(_study.load(self.study), "in_sweep", None)
+        return True if rule is None else bool(rule(self.preset, case))
+
     def parameters(self, case: dict[str, Any], force: bool = False) -> dict[str, Any]:
         """The full parameters of one case: preset, then overrides, then the case's axis values."""
         return _study.parameters(_study.load(self.study), self.preset, {**self.overrides, **case}, force)
@@ -155,7 +162,8 @@ def _load_record(case_dir: Path) -> dict[str, Any] | None:
 def _case_dataset(sweep: Sweep, case: dict[str, Any], case_dir: Path, rec: dict[str, Any]) -> xr.Dataset:
     """One case as a Dataset over length-1 sweep axes: derived 0-d variables, ``ours`` and
     ``passed`` over ``metric``, and ``status``, ``error``, ``case_key``, ``wall_time_s``."""
-    error = f"{rec.get('error_type', '')}: {rec.get('error_message', '')}" if rec["status"] != "done" else ""
+    error = {"done": "", "excluded": "not a case of the study's grid"}.get(
+        rec["status"], f"{rec.get('error_type', '')}: {rec.get('error_message', '')}")
     ds = xr.Dataset({
         "status": ((), rec["status"], {"long_name": "case status (done/failed)"}),
         "error": ((), error, {"long_name": "error of a failed case"}),
@@ -189,9 +197,11 @@ def _merge(sweep: Sweep, cases: list[dict], dirs: list[Path], records: list[dict
                            combine_attrs="drop_conflicts")
     ds = ds.assign_coords({n: ds[n].assign_attrs(long_name=f"sweep axis: parameter {n}") for n in sweep.axes})
     done = sum(r["status"] == "done" for r in records)
+    excluded = sum(r["status"] == "excluded" for r in records)
     ds.attrs = {"study": sweep.study, "preset": sweep.preset, "engine_version": engine_version(),
                 "axes_json": json.dumps(sweep.axes, default=json_default), "overrides_json": _canonical(sweep.overrides),
-                "cases": len(records), "cases_done": done, "cases_failed": len(records) - done,
+                "cases": len(records) - excluded, "cases_done": done,
+                "cases_failed": len(records) - excluded - done, "cases_excluded": excluded,
                 "wall_time_s": float(np.nansum(ds["wall_time_s"].values)), "git_commit": git_commit()}
     return ds
 
@@ -263,13 +273,14 @@ def run_sweep(sweep: Sweep, out: str | Path = "results", scheduler: str | None =
     params = [sweep.parameters(c, force) for c in cases]  # refuses too-large presets up front
     root = Path(out).resolve() / sweep.study
     dirs = [root / "sweep" / sweep.case_key(p) for p in params]
-    records = [_load_record(d) for d in dirs]
-    todo = [i for i, r in enumerate(records) if r is None or (r["status"] != "done" and retry_failed)]
-    kept = [str(r["status"]) for i, r in enumerate(records) if i not in todo and r is not None]
+    included = [sweep.includes(c) for c in cases]
+    records = [_load_record(d) if inc else {"status": "excluded"} for d, inc in zip(dirs, included)]
+    todo = [i for i, r in enumerate(records) if r is None or (r["status"] not in ("done", "excluded") and retry_failed)]
+    kept = [str(r["status"]) for i, r in enumerate(records) if i not in todo and r is not None and included[i]]
     counts = {"done": kept.count("done"), "running": 0, "failed": len(kept) - kept.count("done")}
     if todo:
         client = cluster = None
-        bar = tqdm(total=len(cases), initial=len(kept), disable=not progress, unit="case",
+        bar = tqdm(total=sum(included), initial=len(kept), disable=not progress, unit="case",
                    desc=f"sweep {sweep.study}")
         try:
             client, cluster, threads, limit = _cluster(scheduler, workers, threads_per_case, processes, len(todo))
