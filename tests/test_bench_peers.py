@@ -38,12 +38,16 @@ def test_peer_venv_without_pysph_fails_clearly(tmp_path, capsys):
 
 
 def test_cases_follow_the_options():
-    plan = bench_peers.cases(1.0, [50, 100], 0.5)
-    assert [c["case"] for c in plan] == ["dambreak_2d", "taylor_green_nx50", "taylor_green_nx100"]
+    plan = bench_peers.cases(1.0, [50, 100], 0.5, db_dx=(0.03, 0.01))
+    assert [c["case"] for c in plan] == ["dambreak_2d", "dambreak_2d_dx0.01", "taylor_green_nx50",
+                                         "taylor_green_nx100"]
     assert plan[0]["pysph"] == ("dam_break_2d", ["--tf", "1.0", "--disable-output"])
-    example, args = plan[2]["pysph"]
+    assert plan[1]["pysph"] == ("dam_break_2d", ["--tf", "1.0", "--disable-output", "--dx", "0.01"])
+    fine = plan[1]["scene"]()
+    assert math.isclose(fine.particle_spacing, 0.01) and len(fine.fluids[0].points) == 101 * 201
+    example, args = plan[3]["pysph"]
     assert example == "taylor_green" and args[:4] == ["--scheme", "edac", "--nx", "100"]
-    assert plan[2]["scene"]().end_time == 0.5 and len(plan[2]["scene"]().fluids[0].points) == 100 ** 2
+    assert plan[3]["scene"]().end_time == 0.5 and len(plan[3]["scene"]().fluids[0].points) == 100 ** 2
     assert all(c["differs"] for c in plan)
     assert bench_scaling.parse_sizes("1e4,3e4", (1.0,)) == [1e4, 3e4]
     assert bench_scaling.parse_sizes(None, (2e4, 1e5)) == [2e4, 1e5]
@@ -59,6 +63,7 @@ def test_dambreak_scene_matches_pysph_example():
     assert math.isclose(p.sound_speed_value, 10 * math.sqrt(2 * 9.81 * 2.0))
     assert math.isclose(scene.smoothing_length, 1.3 * 0.03)
     assert p.viscosity.alpha == 0.1 and p.kernel == "wendland" and p.density_diffusion is None
+    assert p.integrator == "verlet"  # one interaction pass per step, as PySPH's PEC integrator
     assert math.isclose(np.min(np.linalg.norm(fluid[:, None] - wall[None], axis=2)), 0.03)
 
 

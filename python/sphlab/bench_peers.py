@@ -46,8 +46,9 @@ G = 9.81
 DB_DX, DB_HDX, DB_ALPHA, DB_CFL = 0.03, 1.3, 0.1, 0.3
 DB_C0 = 10.0 * math.sqrt(2 * G * 2.0)
 DB_DIFFERS = [
-    "integrator: PySPH PECIntegrator (predict-evaluate-correct, WCSPHStep; one interaction pass per step) "
-    "vs sphlab symplectic (DualSPHysics form; two passes per step)",
+    "integrator: PySPH PECIntegrator (predict-evaluate-correct, WCSPHStep) vs sphlab Verlet (DualSPHysics "
+    "form, an Euler-like correction every 10 steps, Physics.verlet_correction_interval); both one "
+    "interaction pass per step",
     "XSPH velocity correction (eps = 0.5) in PySPH only",
     "smoothing length: PySPH updates h from the density every step (Ferrari, update_h=True); sphlab keeps h fixed",
     "time step: both cfl 0.3 x min(sqrt(h/|a|), h/(c0 + h max v.x/r^2)); PySPH damps the first 50 steps (n_damp)",
@@ -148,14 +149,14 @@ def pysph_dambreak_points(dx: float = DB_DX) -> tuple[np.ndarray, np.ndarray]:
     return fluid, np.column_stack([tx[wall], ty[wall]])
 
 
-def dambreak_scene(end_time: float) -> Scene:
+def dambreak_scene(end_time: float, dx: float = DB_DX) -> Scene:
     """sphlab on PySPH's dam-break particles and settings (see :data:`DB_DIFFERS` for the rest)."""
-    fluid, wall = pysph_dambreak_points()
-    return Scene(name="dambreak_pysph", particle_spacing=DB_DX, smoothing_length_factor=DB_HDX,
+    fluid, wall = pysph_dambreak_points(dx)
+    return Scene(name="dambreak_pysph", particle_spacing=dx, smoothing_length_factor=DB_HDX,
                  domain=Domain((-0.2, -0.2), (4.3, 6.0)),
                  physics=Physics(sound_speed=SoundSpeed(math.sqrt(G * 2.0), DB_C0 / math.sqrt(G * 2.0)),
                                  viscosity=ArtificialViscosity(DB_ALPHA), density_diffusion=None,
-                                 kernel="wendland", integrator="symplectic", courant=DB_CFL),
+                                 kernel="wendland", integrator="verlet", courant=DB_CFL),
                  end_time=end_time, fluids=[Fluid(fluid)], walls=[Wall(wall, name="tank")],
                  output=Output(diagnostics_interval=end_time / 20))
 
@@ -190,7 +191,8 @@ def run_sphlab(scene: Scene, threads: int) -> dict[str, Any]:
     fluid = f["kind"] == 0
     rec: dict[str, Any] = {
         "code": "sphlab", "particles": len(f["position"]), "steps": int(sim.step), "wall_time": wall,
-        "total_wall_time": time.perf_counter() - start, "interaction_passes": int(sim.step),
+        "total_wall_time": time.perf_counter() - start,
+        "interaction_passes": int(sim.step) * (2 if scene.physics.integrator == "symplectic" else 1),
         "l1_velocity_error": math.nan, "end_time": float(sim.time), "load_1min": load,
         "command": f"sphlab: bench_peers.{'taylor_green_scene' if scene.name == 'taylor_green' else 'dambreak_scene'}"
                    f"(...) advanced to t = {scene.end_time:g} s with {threads} threads"}
@@ -199,11 +201,18 @@ def run_sphlab(scene: Scene, threads: int) -> dict[str, Any]:
     return rec
 
 
-def cases(db_tf: float, tg_nx: Sequence[int], tg_tf: float) -> list[dict[str, Any]]:
-    """The matched pairs: PySPH arguments, the sphlab scene factory, and what differs."""
-    out = [{"case": "dambreak_2d", "pysph": ("dam_break_2d", ["--tf", str(db_tf), "--disable-output"]),
-            "scene": lambda: dambreak_scene(db_tf), "differs": DB_DIFFERS,
-            "matched": DB_MATCHED}]
+def cases(db_tf: float, tg_nx: Sequence[int], tg_tf: float,
+          db_dx: Sequence[float] = (DB_DX,)) -> list[dict[str, Any]]:
+    """The matched pairs: PySPH arguments, the sphlab scene factory, and what differs. The dam
+    break runs at PySPH's dx = 0.03 ("dambreak_2d") and at any finer ``db_dx`` given
+    ("dambreak_2d_dx0.01": PySPH's ``--dx``, the same particles in both codes)."""
+    out = []
+    for dx in db_dx:
+        name = "dambreak_2d" if math.isclose(dx, DB_DX) else f"dambreak_2d_dx{dx:g}"
+        extra = [] if math.isclose(dx, DB_DX) else ["--dx", str(dx)]
+        out.append({"case": name, "pysph": ("dam_break_2d", ["--tf", str(db_tf), "--disable-output", *extra]),
+                    "scene": lambda dx=dx: dambreak_scene(db_tf, dx), "differs": DB_DIFFERS,
+                    "matched": DB_MATCHED.replace("PySPH's 2278 fluid + 1660 wall", "PySPH's") if extra else DB_MATCHED})
     for nx in tg_nx:
         out.append({"case": f"taylor_green_nx{nx}",
                     "pysph": ("taylor_green", ["--scheme", "edac", "--nx", str(nx), "--tf", str(tg_tf),
@@ -310,6 +319,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=None, help="alternating repeats (default 2; 1 with --quick)")
     ap.add_argument("--dambreak-tf", type=float, default=None,
                     help="dam-break end time in s (default 0.7; PySPH's example blows up after ~0.8 s)")
+    ap.add_argument("--dambreak-dx", default=None,
+                    help="dam-break particle spacings in m (default 0.03,0.01: PySPH's example and a 9x larger N)")
     ap.add_argument("--tg-nx", default=None, help="Taylor-Green resolutions (default 50,100)")
     ap.add_argument("--tg-tf", type=float, default=None, help="Taylor-Green end time (default 0.5)")
     ap.add_argument("--wait-idle", type=float, default=None,
@@ -323,6 +334,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     db_tf = args.dambreak_tf or (0.02 if args.quick else 0.7)
     tg_tf = args.tg_tf or (0.05 if args.quick else 0.5)
     tg_nx = [int(n) for n in (args.tg_nx or ("20" if args.quick else "50,100")).split(",")]
+    db_dx = [float(v) for v in (args.dambreak_dx or ("0.03" if args.quick else "0.03,0.01")).split(",")]
     repeats = max(1, args.repeats or (1 if args.quick else 2))
     wait = args.wait_idle if args.wait_idle is not None else (0.0 if args.quick else 30.0)
     load = os.getloadavg()
@@ -330,12 +342,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="bench_peers_") as tmp:
         try:
-            records = compare(cases(db_tf, tg_nx, tg_tf), py, args.threads, repeats, Path(tmp), wait)
+            records = compare(cases(db_tf, tg_nx, tg_tf, db_dx), py, args.threads, repeats, Path(tmp), wait)
         except PeerUnavailable as err:
             print(f"bench_peers: {err}", file=sys.stderr)
             return 3
     end_load = os.getloadavg()
     options = {"quick": args.quick, "threads": args.threads, "repeats": repeats, "dambreak_tf": db_tf,
+               "dambreak_dx": db_dx,
                "tg_nx": tg_nx, "tg_tf": tg_tf, "peer_venv": str(args.peer_venv), "wait_idle": wait}
     attrs = provenance_attrs(options, args.threads, time.perf_counter() - start, extra={
         **machine_info(), "pysph_version": version, "load_average_start": list(load),
