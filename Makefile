@@ -8,7 +8,7 @@ SOURCES := $(shell find engine python studies reference_data -type f -not -name 
 PRESET ?= quick
 OUT ?= results
 
-.PHONY: install test study-% study-jet-3d bench bench-engine bench-scaling bench-open bench-peers bench-dualsphysics bench-levers bench-accuracy stress figures report sanitize clean
+.PHONY: install test study-% study-jet-3d study-lamina-domain bench bench-engine bench-scaling bench-open bench-peers bench-dualsphysics bench-levers bench-accuracy stress figures report sanitize clean
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -34,6 +34,11 @@ JET3D_SET ?= --set end_T_3d=16
 study-jet-3d: $(STAMP)
 	$(VENV)/bin/sphlab study jet --case square-flat --preset $(PRESET) $(JET3D_SET) --out $(OUT)/jet-square-flat
 	$(VENV)/bin/sphlab study jet --case square-45 --preset $(PRESET) $(JET3D_SET) --out $(OUT)/jet-square-45
+
+# Fig. 4.7: the lamina's force over growing boxes at beta = 1952, KC = pi/25 and 3 pi/5, each its own sweep.
+study-lamina-domain: $(STAMP)
+	$(VENV)/bin/sphlab study lamina --case domain-small-kc --preset $(PRESET) --out $(OUT)/lamina-domain-small-kc
+	$(VENV)/bin/sphlab study lamina --case domain-large-kc --preset $(PRESET) --out $(OUT)/lamina-domain-large-kc
 
 bench-accuracy: $(STAMP)
 	$(PY) -m sphlab.accuracy --out $(OUT)
