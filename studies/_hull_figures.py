@@ -335,7 +335,8 @@ def _table3_2(ds, outdir) -> list[Path]:
 
 
 def sweep_figures(derived: xr.Dataset, outdir: Path) -> list[Path]:
-    """Figs. 3.4-3.9 and 3.11-3.12 per viscosity model, Fig. 3.13 (Fr_h = 3), Fig. 3.16, Table 3.2."""
+    """Figs. 3.4-3.9 and 3.11-3.12 per viscosity model, Figs. 3.10 (Fr_h = 2) and 3.13 (Fr_h = 3), Fig. 3.16,
+    Table 3.2."""
     ds, paths = _as_grid(derived), []
     models = [m for m in ds["viscosity_model"].values.tolist() if _done(ds, m)]
     for model in models:
@@ -355,6 +356,11 @@ def sweep_figures(derived: xr.Dataset, outdir: Path) -> list[Path]:
     cut_model = "sps" if "sps" in models else (models[0] if models else None)
     if cut_model is not None:
         paths += _theta_eta_cuts(ds, cut_model, _done(ds, cut_model), outdir)
+        frs = _done(ds, cut_model)
+        if frs:  # Fig. 3.10 at the thesis's Fr_h = 2 (else the nearest run)
+            fr = min(frs, key=lambda f: abs(f - 2.0))
+            case = ds.sel(viscosity_model=cut_model, Fr_h=fr)
+            paths += _case_centreline(case, f"Fr_h = {fr:.2f} ({_name(cut_model)})", outdir)
     if models and "beta" in ds:
         paths += _wake_angle(ds, models, outdir)
     return paths + _table3_2(ds, outdir)

@@ -89,7 +89,8 @@ def test_sweep_figures_and_table(tmp_path):
     _written(paths, tmp_path, [
         "fig3_4_bottom_pressure_maps_artificial", "fig3_5_signatures_artificial", "fig3_6_centreline_artificial",
         "fig3_9_bottom_pressure_maps_sps", "fig3_11_signatures_sps", "fig3_12_centreline_sps",
-        "fig3_7_eta_maps_sps", "fig3_8_eta_centreline_sps", "fig3_13_theta_eta_cuts_sps", "fig3_16_wake_angle"])
+        "fig3_7_eta_maps_sps", "fig3_8_eta_centreline_sps", "fig3_13_theta_eta_cuts_sps", "fig3_16_wake_angle",
+        "fig3_10_centreline_filter"])
     assert tmp_path / "table3_2.csv" in paths and tmp_path / "table3_2.md" in paths
     rows = _table(tmp_path / "table3_2.csv")
     assert [float(r["fr_L"]) for r in rows] == [1.0, 2.0, 3.0, 4.0]
@@ -114,7 +115,8 @@ def test_sweep_figures_one_model_some_failed(tmp_path):
     ds = _sweep(models=("sps",), frs=(1.0, 2.0, 3.0), failed=(("sps", 1.0), ("sps", 3.0)))
     ds["fit_a"][:] = np.nan
     paths = _hull_figures.sweep_figures(ds, tmp_path)
-    _written(paths, tmp_path, ["fig3_9_bottom_pressure_maps_sps", "fig3_12_centreline_sps", "fig3_16_wake_angle"])
+    _written(paths, tmp_path, ["fig3_9_bottom_pressure_maps_sps", "fig3_12_centreline_sps", "fig3_16_wake_angle",
+                               "fig3_10_centreline_filter"])  # at the remaining Fr_h = 2
     assert not (tmp_path / "fig3_13_theta_eta_cuts_sps.png").exists()  # its Fr_h = 3 case failed
     assert not any(p.name.startswith("fig3_4") for p in paths)
     rows = _table(tmp_path / "table3_2.csv")
