@@ -270,7 +270,10 @@ def domain_force_histories(derived: xr.Dataset, outdir: Path) -> list[Path]:
     for box in derived["domain_widths"].values:
         f = derived["force_history"].sel(domain_widths=box).values[window]
         diff = float(derived["force_difference_to_largest"].sel(domain_widths=box))
-        ax.plot(t[window], f, label=f"{box} B (RMS diff. {100 * diff:.1f} %)")
+        label = f"{box} B (RMS diff. {100 * diff:.1f} %"
+        if "theta_change_to_largest" in derived:
+            label += f", Theta {100 * float(derived['theta_change_to_largest'].sel(domain_widths=box)):.1f} %"
+        ax.plot(t[window], f, label=label + ")")
         scale = max(scale, float(np.nanmax(np.abs(f))) if np.isfinite(f).any() else 0.0)
     ax.plot(t[window], scale * np.sin(2 * np.pi * t[window]), ":b", label="z(t), scaled")
     ax.set_xlabel("t / T")

@@ -408,7 +408,12 @@ def _analyse_domain_sweep(merged: xr.Dataset) -> xr.Dataset:
                   / np.sqrt(np.nanmean(ref ** 2))) for b in boxes]
     ds["force_difference_to_largest"] = (("domain_widths",), diff,
                                          {"units": "1", "long_name": f"RMS(F - F[{largest}]) / RMS(F[{largest}]) "
-                                                                     f"over cycles {first}-{last}"})
+                                                                     f"over cycles {first}-{last} (noise included)"})
+    if "theta_real_body" in merged:  # the first harmonic: what Eq. 4.9 keeps of the force
+        theta = merged["theta_real_body"] + 1j * merged["theta_imag_body"]
+        ref_theta = theta.sel(domain_widths=largest)
+        ds["theta_change_to_largest"] = (("domain_widths",), np.abs((theta - ref_theta) / ref_theta).values,
+                                         {"units": "1", "long_name": f"|Theta - Theta[{largest}]| / |Theta[{largest}]|"})
     ds.attrs["largest_domain"] = largest
     return ds
 
@@ -418,14 +423,18 @@ def compare_sweep(derived: xr.Dataset, reference: dict[str, xr.Dataset]) -> xr.D
     Gamma at the smallest KC of each beta (goal: 10 %) and Table 4.2's Eq. 4.11 column against
     this fit. Domain sweep: the next-to-largest box's force against the largest's (5 %)."""
     if _is_domain_sweep(derived):
-        diff = derived["force_difference_to_largest"]
         boxes = sorted((str(b) for b in derived["domain_widths"].values), key=lambda b: np.prod(domain_size(
             {"domain_widths": b})))
         second = boxes[-2] if len(boxes) > 1 else boxes[-1]
-        return comparison_dataset([Metric(
-            "force_change_next_box", float(diff.sel(domain_widths=second)), 0.0, tolerance=0.05, uncertainty=0.0,
-            source="thesis Sec. 4.3.3 (Fig. 4.7: the box is chosen where the force stops changing)",
-            description=f"RMS force difference between {second} and {derived.attrs['largest_domain']} boxes")])
+        source = "thesis Sec. 4.3.3 (Fig. 4.7: the box is chosen where the force stops changing)"
+        pair = f"between the {second} and {derived.attrs['largest_domain']} boxes"
+        metrics = [Metric("theta_change_next_box", float(derived["theta_change_to_largest"].sel(domain_widths=second)),
+                          0.0, tolerance=0.05, uncertainty=0.0, source=source,
+                          description=f"relative change of Theta (first harmonic) {pair}")]
+        return comparison_dataset(metrics + [Metric(
+            "force_change_next_box", float(derived["force_difference_to_largest"].sel(domain_widths=second)), 0.0,
+            tolerance=0.10, uncertainty=0.0, source=source,
+            description=f"RMS force difference {pair}, WCSPH pressure noise included")])
     if not _is_grid_sweep(derived):
         return comparison_dataset([])  # each case's own comparison is in the merged sweep
     eq = reference["thesis_eq_4_11"]

@@ -171,10 +171,14 @@ def test_domain_sweep_measures_the_force_change_against_the_largest_box():
     amplitude = np.array([1.2, 1.05, 1.0])
     force = amplitude[:, None] * np.sin(2 * np.pi * t)[None, :]
     merged = xr.Dataset({"force_history": (("domain_widths", "cycle_time"), force),
+                         "theta_real_body": (("domain_widths",), 1.1 * amplitude),
+                         "theta_imag_body": (("domain_widths",), -0.1 * amplitude),
                          "status": (("domain_widths",), np.array(["done"] * 3, dtype=object))},
                         coords={"domain_widths": ["5x5", "10x10", "20x20"], "cycle_time": t},
                         attrs={"preset": "quick"})
     derived = lamina.analyse_sweep(merged)
     np.testing.assert_allclose(derived["force_difference_to_largest"].values, [0.2, 0.05, 0.0], atol=1e-9)
+    np.testing.assert_allclose(derived["theta_change_to_largest"].values, [0.2, 0.05, 0.0], atol=1e-9)
     comp = lamina.compare_sweep(derived, {})
     assert float(comp["ours"].sel(metric="force_change_next_box")) == pytest.approx(0.05)
+    assert float(comp["ours"].sel(metric="theta_change_next_box")) == pytest.approx(0.05)
