@@ -174,3 +174,30 @@ def test_points_the_study_leaves_out_are_not_run(tmp_path, monkeypatch):
     assert "not a case" in str(ds["error"].sel(resolution=12).values)
     done = [json.loads(p.read_text()) for p in (tmp_path / "dambreak" / "sweep").glob("*/case.json")]
     assert [rec["parameters"]["resolution"] for rec in done] == [10]
+
+
+def test_failed_case_merges_with_cases_that_carry_array_fields():
+    """A study's SWEEP_FIELDS bring coordinates (the lamina's force_method x harmonic) that a failed
+    or excluded case lacks; in a 2-D grid whose last column has no finished case xarray refuses
+    the merge. The blank copy of a finished case merges as NaN under the same coordinates and
+    keeps the failed case's own status and error."""
+    from sphlab.sweep import _blank_like
+
+    def part(beta, kc, status):
+        ds = xr.Dataset({"status": ((), status), "error": ((), "" if status == "done" else "SceneError: x")})
+        if status == "done":
+            ds["A"] = (("force_method", "harmonic"), np.full((2, 3), beta + kc))
+            ds = ds.assign_coords(force_method=["body", "layer"], harmonic=np.arange(3))
+        return ds.expand_dims({"beta": [beta], "KC": [kc]})
+
+    grid = [[part(1.0, 0.1, "done"), part(1.0, 0.2, "done"), part(1.0, 0.3, "failed")],
+            [part(2.0, 0.1, "done"), part(2.0, 0.2, "done"), part(2.0, 0.3, "excluded")]]
+    with pytest.raises(ValueError, match="force_method"):  # a last column with no finished case
+        xr.combine_nested(grid, concat_dim=["beta", "KC"], fill_value=np.nan)
+    template = grid[0][0]
+    fixed = [[p if str(p["status"].values.item()) == "done" else _blank_like(template, p) for p in row] for row in grid]
+    merged = xr.combine_nested(fixed, concat_dim=["beta", "KC"], fill_value=np.nan)
+    assert merged["A"].dims == ("beta", "KC", "force_method", "harmonic")
+    assert np.isnan(merged["A"].sel(KC=0.3)).all() and (merged["A"].sel(beta=2.0, KC=0.2) == 2.2).all()
+    assert merged["status"].values.tolist() == [["done", "done", "failed"], ["done", "done", "excluded"]]
+    assert "SceneError" in str(merged["error"].sel(beta=1.0, KC=0.3).values)

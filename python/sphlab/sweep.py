@@ -190,8 +190,25 @@ def _nest(items: list[Any], shape: list[int]) -> Any:
     return [_nest(items[i * step:(i + 1) * step], shape[1:]) for i in range(shape[0])]
 
 
+def _blank_like(template: xr.Dataset, part: xr.Dataset) -> xr.Dataset:
+    """A finished case's variables and coordinates, NaN (numbers) or "" (text), under ``part``'s
+    axis values and status: a failed or excluded case then merges with cases that carry array
+    fields (their extra coordinates would otherwise be missing from it)."""
+    blank = template.copy()
+    for name, var in blank.data_vars.items():
+        if var.dtype.kind in "fciub":
+            blank[name] = var.astype(float).copy(data=np.full(var.shape, np.nan))
+        else:
+            blank[name] = var.copy(data=np.full(var.shape, "", dtype=object))
+    blank = blank.assign_coords({name: part[name].values for name in part.dims if name in blank.dims})
+    return blank.assign({name: part[name] for name in part.data_vars})
+
+
 def _merge(sweep: Sweep, cases: list[dict], dirs: list[Path], records: list[dict]) -> xr.Dataset:
     parts = [_case_dataset(sweep, c, d, r) for c, d, r in zip(cases, dirs, records)]
+    template = next((p for p, r in zip(parts, records) if r["status"] == "done"), None)
+    if template is not None:
+        parts = [p if r["status"] == "done" else _blank_like(template, p) for p, r in zip(parts, records)]
     shape = [len(v) for v in sweep.axes.values()]
     ds = xr.combine_nested(_nest(parts, shape), concat_dim=list(sweep.axes), fill_value=np.nan,
                            combine_attrs="drop_conflicts")
