@@ -72,13 +72,17 @@ def field_panels(case: xr.Dataset, beta: float, kc: float, outdir: Path, stem: s
 
 
 def pressure_panels(case: xr.Dataset, beta: float, kc: float, outdir: Path, stem: str) -> list[Path]:
-    """Pressure / (rho U_REF^2) over the half period, as Figs. 4.5-4.6."""
+    """Pressure / (rho U_REF^2) over the half period, as Figs. 4.5-4.6, less each snapshot's median:
+    the closed weakly compressible box carries a uniform, oscillating pressure that exerts no net
+    force on the plate and would hide the pattern."""
     from sphlab.plotting import plt, save
 
     times = case["field_time"].values
     x, z = case["field_x"].values, case["field_z"].values
     fig, axes = plt.subplots(1, len(times), figsize=(2.6 * len(times), 3.0), squeeze=False)
     p = case["field_pressure"].values
+    if np.isfinite(p).any():
+        p = p - np.nanmedian(p, axis=(-2, -1), keepdims=True)
     lim = float(np.nanpercentile(np.abs(p), 99)) if np.isfinite(p).any() else 1.0
     for k, t in enumerate(times):
         c = axes[0, k].contourf(x, z, np.clip(p[k], -lim, lim), levels=np.linspace(-lim, lim, 21), cmap="coolwarm")
@@ -86,7 +90,7 @@ def pressure_panels(case: xr.Dataset, beta: float, kc: float, outdir: Path, stem
         axes[0, k].set_title(f"t/T = {t:.3f}", fontsize=9)
         axes[0, k].set_xlabel("x / B")
     axes[0, 0].set_ylabel("z / B")
-    fig.colorbar(c, ax=axes[0, :], label="p / (rho U_REF^2)", shrink=0.8)
+    fig.colorbar(c, ax=axes[0, :], label="(p - median) / (rho U_REF^2)", shrink=0.8)
     fig.suptitle(f"beta = {beta:g}, KC = {kc:.3f}", fontsize=10)
     return save(fig, outdir, stem)
 
