@@ -84,7 +84,7 @@ def test_smoke_flow_fields_follow_the_plate(smoke):
     # Differences only: the closed WCSPH box carries a positive mean pressure. The added-mass jump
     # scales as rho (A w^2) B, i.e. B / A = 2 pi / KC = 5 in units of rho U_REF^2.
     assert above - below > 1.0, (above, below)
-    assert np.isfinite(d["force_history"].sel(cycle_time=slice(0, 2.5))).all()
+    assert np.isfinite(d["force_history"].sel(cycle_time=slice(0.01, 2.49))).all()  # body samples every T/100 in (0, end)
 
 
 def test_resolution_rule_of_sec_4_3_3():
