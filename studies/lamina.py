@@ -18,7 +18,8 @@ Sound speed: the fluid is incompressible in the thesis, so c_s must satisfy both
 Mach rule (``sound_speed_coefficient`` x twice the plate speed) and acoustic compactness of the
 closed box: its lowest acoustic mode, c_s / (2 L), at least ``acoustic_ratio`` times the forcing
 frequency. The Mach rule alone puts that mode near f at small KC (c_s = 1.3 m/s in a 0.5 m box
-at KC = pi/5): the box resonates and the damping came out 3-9 times too large.
+at KC = pi/5): the box resonates; Im Theta at beta 244, KC pi/5 was -1.37 against -0.19 (mode at
+5 f) and -0.22 (10 f), Sader's linear value being -0.16.
 """
 
 from __future__ import annotations

@@ -320,7 +320,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--dambreak-tf", type=float, default=None,
                     help="dam-break end time in s (default 0.7; PySPH's example blows up after ~0.8 s)")
     ap.add_argument("--dambreak-dx", default=None,
-                    help="dam-break particle spacings in m (default 0.03,0.01: PySPH's example and a 9x larger N)")
+                    help="dam-break particle spacings in m (default 0.03, PySPH's example; PySPH 1.0b2 segfaulted "
+                         "here at --dx 0.01 before t = 0.7 s)")
     ap.add_argument("--tg-nx", default=None, help="Taylor-Green resolutions (default 50,100)")
     ap.add_argument("--tg-tf", type=float, default=None, help="Taylor-Green end time (default 0.5)")
     ap.add_argument("--wait-idle", type=float, default=None,
@@ -334,7 +335,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     db_tf = args.dambreak_tf or (0.02 if args.quick else 0.7)
     tg_tf = args.tg_tf or (0.05 if args.quick else 0.5)
     tg_nx = [int(n) for n in (args.tg_nx or ("20" if args.quick else "50,100")).split(",")]
-    db_dx = [float(v) for v in (args.dambreak_dx or ("0.03" if args.quick else "0.03,0.01")).split(",")]
+    db_dx = [float(v) for v in (args.dambreak_dx or "0.03").split(",")]
     repeats = max(1, args.repeats or (1 if args.quick else 2))
     wait = args.wait_idle if args.wait_idle is not None else (0.0 if args.quick else 30.0)
     load = os.getloadavg()
