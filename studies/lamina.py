@@ -59,11 +59,11 @@ PRESETS: dict[str, dict[str, Any]] = {
               "domain_widths": "auto", "cycles": 4.0, "fit_cycles": [3, 4], "acoustic_ratio": 10.0,
               "too_large_for_this_machine": "N_f/A >= 10 needs B/dx = 10 * 2 pi / KC (200 at KC = pi/10, "
                                             "500 at KC = pi/25) in 5B-20B boxes with the box mode at 10 f: "
-                                            "2e10-4e12 particle-steps per case (1.6e5 particles and 1.1e5 steps "
+                                            "1.7e10-4.2e12 particle-steps per case (1.6e5 particles and 1.1e5 steps "
                                             "at beta 244, KC 7 pi/5; 6.3e6 and 6.7e5 at beta 1952, KC pi/25)"},
 }
 DEFAULTS = {"case": "grid", "thickness_layers": 3, "sound_speed_coefficient": 10.0, "acoustic_ratio": 5.0,
-            "delta": 0.1, "courant": 0.2, "min_width_resolution": 20, "amplitude_resolution": 2.0,
+            "delta": 0.1, "courant": 0.2, "min_width_resolution": 20, "amplitude_resolution": 1.0,
             "width_resolution": None,
             # Flow fields on a grid round the plate (Figs. 4.2-4.6): half-width and spacing in B,
             # sampled every T/8; the derived data keep the half period field_window_T.
