@@ -290,15 +290,19 @@ def theta_along_axis(derived: xr.Dataset, outdir: Path) -> list[Path]:
     """Re and Im Theta (body force) along the first axis of any other sweep."""
     from sphlab.plotting import plt, save
 
-    axis = next(iter(derived.dims), None)
-    if axis is None or derived[axis].ndim != 1:
+    axis = next(iter(derived["status"].dims), None)
+    if axis is None:
         return []
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
     x = derived[axis].values
+
+    def along(name: str) -> np.ndarray:  # the first value of any further sweep axis
+        return derived[name].isel({d: 0 for d in derived[name].dims if d != axis}).values
+
     for ax, name, ref in ((axes[0], "theta_real_body", "gamma_real"), (axes[1], "theta_imag_body", "gamma_imag")):
-        ax.plot(x, derived[name].values.reshape(len(x), -1)[:, 0], "o-", label="SPH")
+        ax.plot(x, along(name), "o-", label="SPH")
         if ref in derived:
-            ax.plot(x, derived[ref].values.reshape(len(x), -1)[:, 0], "--k", label="Sader Gamma")
+            ax.plot(x, along(ref), "--k", label="Sader Gamma")
         ax.set_xlabel(axis)
         ax.set_ylabel(name.replace("_body", ""))
     axes[0].legend(fontsize=8)

@@ -76,8 +76,9 @@ CASES: dict[str, dict[str, Any]] = {
 }
 DOMAIN_SWEEPS = {"domain-small-kc": ["3x2", "3x3", "4x4", "5x5"],
                  "domain-large-kc": ["5x5", "10x10", "15x15", "20x20"]}
-SWEEPS = {"quick": {"beta": sorted(TABLE_4_1), "KC": TABLE_4_1_KC},
-          "paper": {"beta": sorted(TABLE_4_1), "KC": TABLE_4_1_KC}}
+# The quick and paper presets sweep the same grid (in_sweep keeps Table 4.1's pairs of it).
+GRID_AXES = {"beta": sorted(TABLE_4_1), "KC": TABLE_4_1_KC}
+SWEEPS = {"quick": GRID_AXES, "paper": GRID_AXES}
 # Arrays carried from each case into the merged sweep (the same coordinates in every case).
 SWEEP_FIELDS = ["A", "B", "force_history", "field_speed", "field_vorticity", "field_pressure", "field_plate_z"]
 REFERENCES = ["sader_1998_gamma", "thesis_eq_4_11", "thesis_table_4_2"]
@@ -141,8 +142,14 @@ def domain_size(p: dict[str, Any]) -> tuple[float, float]:
     return w, h
 
 
+def box_mode_ratio(c_s: float, box: tuple[float, float]) -> float:
+    """The box's lowest acoustic mode, c_s / (2 L) with L its longer side, over the forcing frequency."""
+    return c_s / (2 * max(box) * WIDTH * FREQUENCY)
+
+
 def sound_speed(p: dict[str, Any], k: dict[str, float], box: tuple[float, float]) -> float:
-    """max(Mach rule, acoustic compactness of the box), see the module docstring."""
+    """max(Mach rule, acoustic compactness of the box: box_mode_ratio >= acoustic_ratio), see the
+    module docstring."""
     mach = float(p["sound_speed_coefficient"]) * 2 * k["speed"]  # the edge flow is about twice the plate speed
     acoustic = float(p["acoustic_ratio"]) * 2 * max(box) * WIDTH * FREQUENCY
     return max(mach, acoustic)
@@ -198,9 +205,8 @@ def build(params: dict[str, Any]) -> Scene:
         output=Output(diagnostics_interval=sample, snapshot_times=[]),
         parameters={**p, **k, "particle_spacing": dx, "width_resolution": resolution,
                     "amplitude_over_dx": k["amplitude"] / dx, "sound_speed": c_s,
-                    "box_mode_over_frequency": c_s / (2 * max(box) * WIDTH * FREQUENCY)},
+                    "box_mode_over_frequency": box_mode_ratio(c_s, box)},
     )
-
 
 
 def analyse(raw: xr.Dataset) -> xr.Dataset:
@@ -251,7 +257,7 @@ def analyse(raw: xr.Dataset) -> xr.Dataset:
     ds = ds.assign_coords(layer_time=layer_t)
     ds = ds.merge(_force_history(body_t, body_f, float(p["cycles"])))
     if "field_velocity" in raw:
-        ds = ds.merge(_fields(raw, {**DEFAULTS, **p}))
+        ds = ds.merge(_fields(raw, p))
     ds["width_resolution"] = ((), int(p["width_resolution"]), {"units": "1", "long_name": "plate width / dx"})
     ds["amplitude_over_dx"] = ((), float(p["amplitude_over_dx"]),
                                {"units": "1", "long_name": "N_f / A: particles per amplitude (Sec. 4.3.3)"})
@@ -374,7 +380,7 @@ def analyse_sweep(merged: xr.Dataset) -> xr.Dataset:
             "fit_residual", "width_resolution", "amplitude_over_dx", "wall_time_s"]
     ds = merged[[v for v in keep + SWEEP_FIELDS if v in merged]].copy()
     ds["status"] = merged["status"]
-    ds.attrs.update({k: v for k, v in merged.attrs.items()})
+    ds.attrs.update(merged.attrs)
     if ok.sum() >= 4:
         fit = sader.fit_damping_correction(beta.values[ok], kc.values[ok], merged["delta_imag_body"].values[ok])
         for name in ("a", "b", "c"):
@@ -393,14 +399,15 @@ def analyse_sweep(merged: xr.Dataset) -> xr.Dataset:
 
 
 def _analyse_domain_sweep(merged: xr.Dataset) -> xr.Dataset:
-    """RMS difference of the force over the fit window against the largest box, per box."""
+    """Theta and the RMS force over the fit window against the largest box's, per box; the
+    attributes name the largest and the next-largest box (the pair compare_sweep judges)."""
     ds = merged[[v for v in ("force_history", "theta_real_body", "theta_imag_body", "width_resolution",
                              "amplitude_over_dx", "wall_time_s") if v in merged]].copy()
     ds["status"] = merged["status"]
     ds.attrs.update(merged.attrs)
     boxes = [str(v) for v in merged["domain_widths"].values]
-    area = [np.prod(domain_size({"domain_widths": b})) for b in boxes]
-    largest = boxes[int(np.argmax(area))]
+    by_area = sorted(boxes, key=lambda b: np.prod(domain_size({"domain_widths": b})))
+    largest = by_area[-1]
     first, last = PRESETS.get(str(merged.attrs.get("preset")), {}).get("fit_cycles", [3, 4])
     t = merged["cycle_time"].values
     window = (t >= first - 1) & (t < last)
@@ -416,17 +423,17 @@ def _analyse_domain_sweep(merged: xr.Dataset) -> xr.Dataset:
         ds["theta_change_to_largest"] = (("domain_widths",), np.abs((theta - ref_theta) / ref_theta).values,
                                          {"units": "1", "long_name": f"|Theta - Theta[{largest}]| / |Theta[{largest}]|"})
     ds.attrs["largest_domain"] = largest
+    ds.attrs["next_domain"] = by_area[-2] if len(by_area) > 1 else largest
     return ds
 
 
 def compare_sweep(derived: xr.Dataset, reference: dict[str, xr.Dataset]) -> xr.Dataset:
     """Grid: a, b, c against Eq. 4.11 (goal: each within 15 %, R^2 >= 0.95), Re Theta against Re
     Gamma at the smallest KC of each beta (goal: 10 %) and Table 4.2's Eq. 4.11 column against
-    this fit. Domain sweep: the next-to-largest box's force against the largest's (5 %)."""
+    this fit. Domain sweep: the next-to-largest box against the largest, Theta (5 %) and the RMS
+    force (10 %)."""
     if _is_domain_sweep(derived):
-        boxes = sorted((str(b) for b in derived["domain_widths"].values), key=lambda b: np.prod(domain_size(
-            {"domain_widths": b})))
-        second = boxes[-2] if len(boxes) > 1 else boxes[-1]
+        second = derived.attrs["next_domain"]
         source = "thesis Sec. 4.3.3 (Fig. 4.7: the box is chosen where the force stops changing)"
         pair = f"between the {second} and {derived.attrs['largest_domain']} boxes"
         metrics = [Metric("theta_change_next_box", float(derived["theta_change_to_largest"].sel(domain_widths=second)),
@@ -452,13 +459,14 @@ def compare_sweep(derived: xr.Dataset, reference: dict[str, xr.Dataset]) -> xr.D
                               tolerance=float(eq["R2"].values[0]) - 0.95, uncertainty=0.0, source=source,
                               description="R^2 of the fit (goal >= 0.95)"))
         table = reference["thesis_table_4_2"]
-        for beta, ours in zip(derived["table_beta"].values, derived["table_this_fit"].values):
+        for beta, kc, ours in zip(derived["table_beta"].values, derived["table_kc"].values,
+                                  derived["table_this_fit"].values):
             match = np.flatnonzero(np.isclose(table["beta"].values, beta))
             if match.size:
                 ref = float(table["im_delta_eq_4_11"].values[match[0]])
                 metrics.append(Metric(f"table_4_2_beta{beta:g}", float(ours), ref, tolerance=0.15 * abs(ref),
                                       uncertainty=0.0, source="thesis Table 4.2 (Eq. 4.11 column)",
-                                      description=f"-Im Delta at KC = 11.42 beta^-0.625 = {11.42 * beta**-0.625:.4f}"))
+                                      description=f"-Im Delta at KC = 11.42 beta^-0.625 = {kc:.4f}"))
     for beta in derived["beta"].values:
         row = derived.sel(beta=beta)
         ok = row["status"].values == "done"

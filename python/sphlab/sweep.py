@@ -165,7 +165,7 @@ def _case_dataset(sweep: Sweep, case: dict[str, Any], case_dir: Path, rec: dict[
     error = {"done": "", "excluded": "not a case of the study's grid"}.get(
         rec["status"], f"{rec.get('error_type', '')}: {rec.get('error_message', '')}")
     ds = xr.Dataset({
-        "status": ((), rec["status"], {"long_name": "case status (done/failed)"}),
+        "status": ((), rec["status"], {"long_name": "case status (done/failed/excluded)"}),
         "error": ((), error, {"long_name": "error of a failed case"}),
         "case_key": ((), case_dir.name, {"long_name": "cache key: directory under sweep/"}),
         "wall_time_s": ((), float(rec.get("wall_time_s", math.nan)), {"units": "s", "long_name": "case wall time"}),
