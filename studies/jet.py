@@ -48,7 +48,8 @@ SWEEPS = {"quick": {"speed": [20.0, 30.0, 40.0]}, "paper": {"speed": [20.0, 30.0
 SWEEP_FIELDS = ["cp_probe", "cp_wall", "cp_theory", "cp_field", "speed_field", "speed_snapshots"]
 DEFAULTS = {"jet_width": 0.03, "nozzle_distance": 0.12, "plate_half_length_d": 4.0, "plate_half_length_3d_d": 3.0,
             "alpha": 0.01, "delta": 0.1, "sound_speed_coefficient": 10.0, "courant": 0.2,
-            "shifting": True, "wall_density_diffusion": True, "outlet_mode": "remove", "prefill": True}
+            "shifting": True, "wall_density_diffusion": True, "outlet_mode": "extrapolate", "prefill": True,
+            "gravity": False}
 # Runtime against error (make bench-accuracy): the four resolutions, U = 20 m/s.
 ACCURACY = {"axis": "resolution", "values": [20, 30, 40, 60], "preset": "quick", "spacing": "spacing_over_d",
             "quantities": ["cp_peak", "force_ratio"], "error_metric": "cp_rms_probe"}
@@ -70,8 +71,12 @@ def sweep_axes(preset: str, params: dict[str, Any]) -> dict[str, list] | None:
     return SWEEPS.get(preset) if params.get("case", "plane") == "plane" else None
 
 
-def _physics(p: dict[str, Any], U: float) -> Physics:
-    return Physics(sound_speed=SoundSpeed(U, p["sound_speed_coefficient"]), viscosity=ArtificialViscosity(p["alpha"]),
+def _physics(p: dict[str, Any], U: float, dim: int) -> Physics:
+    # The free-streamline reference has no gravity (U/sqrt(g d) = 37-74 here); with it on, the jet
+    # gains sqrt(1 + 2 g H / U^2) in speed and the film's weight lands on the plate (README).
+    gravity = None if p["gravity"] else (0.0,) * dim
+    return Physics(sound_speed=SoundSpeed(U, p["sound_speed_coefficient"]), gravity=gravity,
+                   viscosity=ArtificialViscosity(p["alpha"]),
                    density_diffusion=p["delta"], courant=p["courant"],
                    shifting=Shifting() if p["shifting"] else None,
                    wall_density_diffusion=bool(p["wall_density_diffusion"]))
@@ -89,7 +94,7 @@ def build(params: dict[str, Any]) -> Scene:
     ts = d / U
     end_T = p["end_T"] if p["case"] == "plane" else p["end_T_3d"]
     snapshots = [k * ts for k in range(int(end_T) + 1)]
-    common = dict(particle_spacing=dx, physics=_physics(p, U), end_time=end_T * ts,
+    common = dict(particle_spacing=dx, physics=_physics(p, U, 2 if p["case"] == "plane" else 3), end_time=end_T * ts,
                   output=Output(diagnostics_interval=0.1 * ts, snapshot_times=snapshots),
                   parameters={**p, "particle_spacing": dx, "spacing_over_d": dx / d})
     if p["case"] == "plane":

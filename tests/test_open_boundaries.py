@@ -91,7 +91,9 @@ def test_empty_channel_fills_at_the_inflow_speed():
 
 
 def test_walled_channel_with_extrapolated_outlet_and_continuity_inlet():
-    scene = open_channel(walls=True, outlet_mode="extrapolate", inlet_density="continuity", end_time=1.0)
+    # The continuity-density inlet lets the channel's mass settle (-10 %) until t ~ 0.7 s: the
+    # rate window runs to 1.5 s so that its tail does not bias the fit.
+    scene = open_channel(walls=True, outlet_mode="extrapolate", inlet_density="continuity", end_time=1.5)
     handle_scene = dataclasses.replace(scene)
     ds = run(handle_scene, progress=False)
     q_in, q_out = _rates(ds, 0.5)
@@ -110,6 +112,28 @@ def test_walled_channel_with_extrapolated_outlet_and_continuity_inlet():
     upstream = (f["kind"] == FLUID) & (x > 0.6 - 0.06)
     assert f["velocity"][out, 0].mean() == pytest.approx(f["velocity"][upstream, 0].mean(), rel=0.05)
     assert np.all(f["velocity"][out, 0] > 0.0)
+
+
+@pytest.mark.parametrize("mode", ["remove", "extrapolate"])
+def test_walls_at_an_outlet_are_not_compressed(mode):
+    # A wall particle whose kernel support reaches past the outlet's cut sees fluid arriving and
+    # none leaving; by the continuity equation alone it compressed (+14 % at the threshold with
+    # true outlets, +6 % with outflow particles the walls did not see) and lifted the stream.
+    # Those walls now take their density from the diffusion towards the fluid (WallCut).
+    length, dx = 0.6, 0.02
+    scene = open_channel(walls=True, outlet_mode=mode, end_time=1.0)
+    sim = build_simulation(scene, threads=2).simulation
+    sim.advance(1.0)
+    f = sim.fields()
+    x, y, rho = f["position"][:, 0], f["position"][:, 1], f["density"]
+    top = (f["kind"] == 1) & (np.abs(y + 0.5 * dx) < 0.25 * dx)  # the bottom wall's layer under the stream
+    support = 3 * dx  # 2 h, h = 1.5 dx
+    near = top & (x > length - support)
+    interior = top & (x > 0.1) & (x < length - support)
+    assert near.sum() >= 3
+    # Interior walls carry the stream's noise (c_s = 10 U here): up to ~3 %.
+    assert np.abs(rho[near] - 1000.0).max() < 20.0, np.round(rho[near] - 1000.0, 1)
+    assert np.abs(rho[interior] - 1000.0).max() < 50.0
 
 
 def test_three_dimensional_stream_balances_mass():

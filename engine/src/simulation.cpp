@@ -186,7 +186,19 @@ void Simulation<Dim>::add_layer_force(LayerForceGroup<Dim> group) {
 template <int Dim>
 void Simulation<Dim>::add_open_boundary(const OpenBoundaryZone<Dim>& zone) {
     require(step_ == 0, "open boundary", "must be added before the first step");
-    open_.add(zone, 2.0 * config_.smoothing_length, config_.domain_lower, config_.domain_upper, ps_);
+    const Real support = 2.0 * config_.smoothing_length;
+    open_.add(zone, support, config_.domain_lower, config_.domain_upper, ps_);
+    if (zone.type == OpenBoundaryType::outlet) {
+        // The flow a wall sees ends at the threshold, or at the buffer's far end with outflow particles.
+        WallCut<Dim> cut;
+        cut.axis = zone.axis;
+        cut.outward = zone.outward;
+        cut.threshold = zone.threshold;
+        cut.depth_from = -support;
+        cut.lower = zone.lower - Vec<Dim>::Constant(support);
+        cut.upper = zone.upper + Vec<Dim>::Constant(support);
+        params_.wall_cuts.push_back(cut);
+    }
     for (std::size_t i = 0; i < ps_.size() && zone.type == OpenBoundaryType::inlet; ++i) {
         if (!is_wall(ps_.kind[i])) continue;
         const Vec<Dim>& x = ps_.position[i];

@@ -95,9 +95,11 @@ class Sweep:
         return _study.parameters(_study.load(self.study), self.preset, {**self.overrides, **case}, force)
 
     def case_key(self, params: dict[str, Any]) -> str:
-        """16 hex chars of the sha256 of the study, the full case parameters and the engine
-        version. ``params`` may be a case's axis values or its full parameters (same key)."""
-        full = self.parameters(params, force=True)
+        """16 hex chars of the sha256 of the study, the full case parameters (the study's
+        DEFAULTS under them, so that changing a default reruns the cases it reaches) and the
+        engine version. ``params`` may be a case's axis values or its full parameters (same key)."""
+        defaults = getattr(_study.load(self.study), "DEFAULTS", {})
+        full = {**defaults, **self.parameters(params, force=True)}
         payload = {"study": self.study, "parameters": full, "engine_version": engine_version()}
         return hashlib.sha256(_canonical(payload).encode()).hexdigest()[:16]
 

@@ -30,6 +30,7 @@ enum class ParticleKind : std::uint8_t {
 inline bool is_fluid(std::uint8_t kind) { return kind == static_cast<std::uint8_t>(ParticleKind::fluid); }
 inline bool is_wall(std::uint8_t kind) { return kind == 1 || kind == 2; }
 inline bool is_inflow(std::uint8_t kind) { return kind == static_cast<std::uint8_t>(ParticleKind::inflow); }
+inline bool is_outflow(std::uint8_t kind) { return kind == static_cast<std::uint8_t>(ParticleKind::outflow); }
 // Buffer particles move kinematically with the velocity they are given (prescribed or extrapolated).
 inline bool is_buffer(std::uint8_t kind) { return kind == 3 || kind == 4; }
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <vector>
 
 #include "sphlab/core/particles.hpp"
 #include "sphlab/equations/continuity.hpp"
@@ -34,6 +35,27 @@
 
 namespace sphlab {
 
+// Where an outlet cuts the flow a wall particle sees: past the threshold (true outlet) or past
+// the far end of the buffer (outflow particles). A wall particle whose kernel support reaches
+// beyond the cut sees fluid arriving but none leaving, so its continuity sum compresses it
+// (an artificial overpressure that lifts and slows the outgoing flow). Such a particle takes its
+// density only from the diffusion towards the adjacent fluid (Eq. 2.37), or keeps it without.
+template <int Dim>
+struct WallCut {
+    int axis = 0;
+    int outward = 1;
+    Real threshold = 0.0;
+    Real depth_from = 0.0;  // cut walls: outward (x[axis] - threshold) > depth_from
+    Vec<Dim> lower = Vec<Dim>::Zero(), upper = Vec<Dim>::Zero();  // transverse extent, widened by the support
+
+    bool contains(const Vec<Dim>& x) const {
+        if (outward * (x[axis] - threshold) <= depth_from) return false;
+        for (int a = 0; a < Dim; ++a)
+            if (a != axis && (x[a] < lower[a] || x[a] > upper[a])) return false;
+        return true;
+    }
+};
+
 template <int Dim>
 struct InteractionParams {
     Real h = 1.0;
@@ -53,6 +75,7 @@ struct InteractionParams {
     Real shifting_anticlump = 0.0;   // R in grad C = sum (1 + R (W/W(dx))^4) V grad W (Sun et al. 2017)
     Real particle_spacing = 1.0;
     Vec<Dim> gravity = Vec<Dim>::Zero();
+    std::vector<WallCut<Dim>> wall_cuts;  // one per outlet
 };
 
 template <int Dim>
@@ -109,14 +132,20 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
         if constexpr (F::viscosity == ViscosityType::laminar_sps) sps_i = sps_read[i];
         Vec<Dim> acc = Vec<Dim>::Zero();
         Vec<Dim> grad_c = Vec<Dim>::Zero();
-        Real drho = 0.0, visc_rate = 0.0, divergence = 0.0;
+        Real drho = 0.0, drho_diffusion = 0.0, visc_rate = 0.0, divergence = 0.0;
+        bool cut_i = false;  // a wall particle next to an outlet's cut (WallCut)
+        if (!fluid_i && is_wall(kind[i]))
+            for (const auto& cut : prm.wall_cuts) cut_i = cut_i || cut.contains(pos[i]);
+        const bool diffuse_i = fluid_i || (is_wall(kind[i]) && (prm.wall_density_diffusion || cut_i));
 
         Tensor<Dim> grad_u = Tensor<Dim>::Zero();
         // One neighbour l (its velocity passed in: mirror images have the normal component flipped).
         auto pair = [&](std::uint32_t j, const Vec<Dim>& dx, Real r2, const Vec<Dim>& v_j) {
             const bool fluid_j = is_fluid(kind[j]);
-            // Walls and buffers see only fluid; inflow particles also see walls (Fig. 6.2).
-            if (!fluid_i && !fluid_j && !(is_inflow(kind[i]) && is_wall(kind[j]))) return;
+            // Walls and buffers see only fluid; inflow particles also see walls (Fig. 6.2), and
+            // walls see outflow particles, the flow continuing into an outlet buffer (WallCut).
+            const bool wall_from_outflow = is_wall(kind[i]) && is_outflow(kind[j]);
+            if (!fluid_i && !fluid_j && !(is_inflow(kind[i]) && is_wall(kind[j])) && !wall_from_outflow) return;
             const Vec<Dim> grad_w = dx * kernel.gradient_factor(std::sqrt(r2));
             const Vec<Dim> u_ij = v_i - v_j;
             const Real m_j = mass[j];
@@ -124,11 +153,11 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
             drho += continuity_rate<Dim>(m_j, u_ij, grad_w);
             visc_rate = std::max(visc_rate, u_dot_x / (r2 + eta2));
             if constexpr (F::density_diffusion) {
-                if (fluid_j && (fluid_i || (prm.wall_density_diffusion && is_wall(kind[i]))))
-                    drho += density_diffusion_rate(two_delta_h_c, m_j, rho_i, rho[j],
+                if (diffuse_i && (fluid_j || wall_from_outflow))
+                    drho_diffusion += density_diffusion_rate(two_delta_h_c, m_j, rho_i, rho[j],
                                                    prm.hydrostatic_density_gradient.dot(dx), dx.dot(grad_w), r2, eta2);
             }
-            if (!force_i) return;
+            if (!force_i || wall_from_outflow) return;  // buffers push no body: their motion is kinematic
             Real s = pressure_term(m_j, pr2_i, SPHLAB_PR2(j));
             if constexpr (F::viscosity == ViscosityType::artificial)
                 s += artificial_viscosity_term(alpha_c_h, m_j, rho_i, rho[j], u_dot_x, r2, eta2);
@@ -164,7 +193,7 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
 
         if (fluid_i) acc += prm.gravity;
         ps.acceleration[i] = acc;
-        ps.density_rate[i] = drho;
+        ps.density_rate[i] = (cut_i ? 0.0 : drho) + drho_diffusion;
         ps.max_viscous_rate[i] = visc_rate;
         if constexpr (F::shifting) {
             ps.concentration_gradient[i] = grad_c;
