@@ -57,9 +57,10 @@ REFERENCES = ["free_streamline_cp"]
 RHO = 1000.0
 WINDOW = 2.5  # |x/d| over which the Cp error is measured
 # The plate force is measured on |x/d| <= FORCE_SPAN_D and compared with the theory's force on
-# that span (99.9 % of rho U^2 d at 3): with true outlets the last ~d before each outlet carries
-# an artificial overpressure (the film decelerates and rises there), which adds ~15 % on a
-# 4d half-plate at d/20 (reported as force_ratio_full_plate).
+# that span (99.95 % of rho U^2 d at 3), away from the outlets' kernel reach. Until the walls at
+# an outlet took their density from diffusion alone (README, "Walls at an outlet") the last d
+# before each outlet carried an artificial overpressure, +15 % of rho U^2 d at d/20; the whole
+# plate is reported as force_ratio_full_plate (now within 0.1 % of the span's).
 FORCE_SPAN_D = 3.0
 # Goals of the open-boundary issue for the paper preset; the quick preset is judged against the same.
 TOLERANCE = {"cp_rms_probe": 0.03, "cp_rms_wall": 0.05, "cp_peak": 0.05, "force_ratio": 0.02,
@@ -105,8 +106,8 @@ def build(params: dict[str, Any]) -> Scene:
 def _plane(p, d, H, U, dx, layers, breadth, ts, common) -> Scene:
     L = p["plate_half_length_d"] * d
     plate = geometry.box((-L - breadth, -layers * dx), (L + breadth, 0.0), dx)
-    # Two bodies: the central part carries the measured force; near the true outlets the film
-    # loses its downstream neighbours and presses on the plate (see FORCE_SPAN_D).
+    # Two bodies: the central part carries the compared force, the ends lie within the outlets'
+    # reach (see FORCE_SPAN_D).
     centre = np.abs(plate[:, 0]) <= FORCE_SPAN_D * d
     fluids = [Fluid(geometry.box((-d / 2, d), (d / 2, H), dx), velocity=(0.0, -U))] if p["prefill"] else []
     x = np.arange(-3 * d, 3 * d + 1e-12, dx / 2)
