@@ -212,8 +212,9 @@ def _merge(sweep: Sweep, cases: list[dict], dirs: list[Path], records: list[dict
     if template is not None:
         parts = [p if r["status"] == "done" else _blank_like(template, p) for p, r in zip(parts, records)]
     shape = [len(v) for v in sweep.axes.values()]
+    # join="outer": cases at different resolutions have different profile coordinates (NaN-padded).
     ds = xr.combine_nested(_nest(parts, shape), concat_dim=list(sweep.axes), fill_value=np.nan,
-                           combine_attrs="drop_conflicts")
+                           join="outer", combine_attrs="drop_conflicts")
     ds = ds.assign_coords({n: ds[n].assign_attrs(long_name=f"sweep axis: parameter {n}") for n in sweep.axes})
     done = sum(r["status"] == "done" for r in records)
     excluded = sum(r["status"] == "excluded" for r in records)
