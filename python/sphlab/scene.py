@@ -156,7 +156,9 @@ class Outlet:
     extrapolated from the interior and the outlet ``pressure`` (Pa, default 0: ambient) until it
     leaves the buffer (Lastiwka et al. 2009; Federico et al. 2012). ``pressure=None``
     extrapolates the pressure as well; nothing then fixes the pressure level of the domain, which
-    drifts in confined flows (see README, "Open boundaries").
+    drifts in confined flows (see README, "Open boundaries"). Wall particles within a kernel
+    support of the threshold, or beyond it, take their density from the diffusion towards the
+    adjacent fluid only: their continuity sum is cut there and would compress them.
     """
 
     name: str
