@@ -117,3 +117,23 @@ def test_extrapolating_outlets_survive_splashes():
     ds = run(scene, progress=False)  # would raise BlowUpError on a NaN
     assert float(ds.open_mass_out.sel(open_boundary=["left", "right"]).values[-1].sum()) > 0
     assert np.isfinite(ds.kinetic_energy.values).all()
+
+
+def test_jet_without_gravity_is_one_problem_in_units_of_d_and_u():
+    """No gravity, c_s = 10 U and times in d/U: doubling U is a change of units only, so the
+    plate force over rho U^2 d must follow the same history (exact up to round-off: the
+    factor 2 is a power of two)."""
+    from sphlab.run import run
+
+    mod = study.load("jet")
+    forces = []
+    for U in (20.0, 40.0):
+        scene = mod.build(study.parameters(mod, "smoke", {"speed": U, "end_T": 3.0}))
+        scene.output.snapshot_times = []
+        ds = run(scene, progress=False)
+        f = ds["body_force"].sel(body="plate").values[:, 1] / (1000.0 * U * U * 0.03)
+        forces.append((ds["body_time"].values * U / 0.03, f))
+    (T20, f20), (T40, f40) = forces
+    np.testing.assert_allclose(T20, T40, rtol=1e-9)
+    assert np.max(np.abs(f20)) > 0.5  # the jet has hit the plate within T = 3
+    np.testing.assert_allclose(f20, f40, atol=1e-9)

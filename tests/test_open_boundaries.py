@@ -117,9 +117,10 @@ def test_walled_channel_with_extrapolated_outlet_and_continuity_inlet():
 @pytest.mark.parametrize("mode", ["remove", "extrapolate"])
 def test_walls_at_an_outlet_are_not_compressed(mode):
     # A wall particle whose kernel support reaches past the outlet's cut sees fluid arriving and
-    # none leaving; by the continuity equation alone it compressed (+14 % at the threshold with
-    # true outlets, +6 % with outflow particles the walls did not see) and lifted the stream.
-    # Those walls now take their density from the diffusion towards the fluid (WallCut).
+    # none leaving; by the continuity equation alone it compressed (here +9.6 % within a support
+    # of the threshold with true outlets, +21 % with outflow particles the walls did not see,
+    # and the rest of the wall +3-4 %). Those walls now take their density from the diffusion
+    # towards the fluid (WallCut): 0.1 % and 0.01 %, the rest of the wall 0.4 %.
     length, dx = 0.6, 0.02
     scene = open_channel(walls=True, outlet_mode=mode, end_time=1.0)
     sim = build_simulation(scene, threads=2).simulation
@@ -131,9 +132,8 @@ def test_walls_at_an_outlet_are_not_compressed(mode):
     near = top & (x > length - support)
     interior = top & (x > 0.1) & (x < length - support)
     assert near.sum() >= 3
-    # Interior walls carry the stream's noise (c_s = 10 U here): up to ~3 %.
-    assert np.abs(rho[near] - 1000.0).max() < 20.0, np.round(rho[near] - 1000.0, 1)
-    assert np.abs(rho[interior] - 1000.0).max() < 50.0
+    assert np.abs(rho[near] - 1000.0).max() < 5.0, np.round(rho[near] - 1000.0, 1)
+    assert np.abs(rho[interior] - 1000.0).max() < 20.0
 
 
 def test_three_dimensional_stream_balances_mass():
