@@ -60,7 +60,7 @@ WINDOW = 2.5  # |x/d| over which the Cp error is measured
 # that span (99.95 % of rho U^2 d at 3), away from the outlets' kernel reach. Until the walls at
 # an outlet took their density from diffusion alone (README, "Walls at an outlet") the last d
 # before each outlet carried an artificial overpressure, +15 % of rho U^2 d at d/20; the whole
-# plate is reported as force_ratio_full_plate (now within 0.1 % of the span's).
+# plate is reported as force_ratio_full_plate (1.016-1.026 from d/20 to d/60).
 FORCE_SPAN_D = 3.0
 # Goals of the open-boundary issue for the paper preset; the quick preset is judged against the same.
 TOLERANCE = {"cp_rms_probe": 0.03, "cp_rms_wall": 0.05, "cp_peak": 0.05, "force_ratio": 0.02,

@@ -142,6 +142,8 @@ def test_cases_and_cache_key():
     other = Sweep("dambreak", "smoke", dict(AXES), {**OVERRIDES, "end_T": 0.5})
     assert other.case_key(cases[0]) != keys[0]  # a fixed parameter changed
     assert sweep.case_key({**cases[0], "courant": 0.25}) != keys[0]
+    with pytest.raises(ValueError, match="repeated"):
+        Sweep("dambreak", "smoke", {"alpha": [0.01, 0.01]})
 
 
 def test_cache_key_follows_the_study_defaults(monkeypatch):
@@ -153,8 +155,6 @@ def test_cache_key_follows_the_study_defaults(monkeypatch):
     mod = study.load("jet")
     monkeypatch.setitem(mod.DEFAULTS, "alpha", mod.DEFAULTS["alpha"] * 2)
     assert sweep.case_key({"speed": 20.0}) != key
-    with pytest.raises(ValueError, match="repeated"):
-        Sweep("dambreak", "smoke", {"alpha": [0.01, 0.01]})
 
 
 def test_unreachable_scheduler_fails_fast(tmp_path):

@@ -189,12 +189,11 @@ void Simulation<Dim>::add_open_boundary(const OpenBoundaryZone<Dim>& zone) {
     const Real support = 2.0 * config_.smoothing_length;
     open_.add(zone, support, config_.domain_lower, config_.domain_upper, ps_);
     if (zone.type == OpenBoundaryType::outlet) {
-        // The flow a wall sees ends at the threshold, or at the buffer's far end with outflow particles.
-        WallCut<Dim> cut;
+        WallCut<Dim> cut;  // walls within a support of the threshold, or beyond it
         cut.axis = zone.axis;
         cut.outward = zone.outward;
         cut.threshold = zone.threshold;
-        cut.depth_from = -support;
+        cut.reach = support;
         cut.lower = zone.lower - Vec<Dim>::Constant(support);
         cut.upper = zone.upper + Vec<Dim>::Constant(support);
         params_.wall_cuts.push_back(cut);

@@ -35,21 +35,22 @@
 
 namespace sphlab {
 
-// Where an outlet cuts the flow a wall particle sees: past the threshold (true outlet) or past
-// the far end of the buffer (outflow particles). A wall particle whose kernel support reaches
-// beyond the cut sees fluid arriving but none leaving, so its continuity sum compresses it
-// (an artificial overpressure that lifts and slows the outgoing flow). Such a particle takes its
-// density only from the diffusion towards the adjacent fluid (Eq. 2.37), or keeps it without.
+// The wall particles next to an outlet: within a kernel support of its threshold or beyond it.
+// Their support reaches where the flow is cut (the threshold for a true outlet, the buffer's far
+// end or thin outflow layers otherwise), so they see fluid arriving but none leaving and their
+// continuity sum compresses them (an artificial overpressure that lifts and slows the outgoing
+// flow). They take their density only from the diffusion towards the adjacent fluid and outflow
+// particles (Eq. 2.37), or keep it without diffusion.
 template <int Dim>
 struct WallCut {
     int axis = 0;
     int outward = 1;
     Real threshold = 0.0;
-    Real depth_from = 0.0;  // cut walls: outward (x[axis] - threshold) > depth_from
+    Real reach = 0.0;  // the kernel support: cut walls have outward (x[axis] - threshold) > -reach
     Vec<Dim> lower = Vec<Dim>::Zero(), upper = Vec<Dim>::Zero();  // transverse extent, widened by the support
 
     bool contains(const Vec<Dim>& x) const {
-        if (outward * (x[axis] - threshold) <= depth_from) return false;
+        if (outward * (x[axis] - threshold) <= -reach) return false;
         for (int a = 0; a < Dim; ++a)
             if (a != axis && (x[a] < lower[a] || x[a] > upper[a])) return false;
         return true;
@@ -133,18 +134,20 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
         Vec<Dim> acc = Vec<Dim>::Zero();
         Vec<Dim> grad_c = Vec<Dim>::Zero();
         Real drho = 0.0, drho_diffusion = 0.0, visc_rate = 0.0, divergence = 0.0;
-        bool cut_i = false;  // a wall particle next to an outlet's cut (WallCut)
-        if (!fluid_i && is_wall(kind[i]))
+        const bool wall_i = is_wall(kind[i]);
+        bool cut_i = false;  // a wall particle next to an outlet (WallCut)
+        if (wall_i)
             for (const auto& cut : prm.wall_cuts) cut_i = cut_i || cut.contains(pos[i]);
-        const bool diffuse_i = fluid_i || (is_wall(kind[i]) && (prm.wall_density_diffusion || cut_i));
+        const bool diffuse_i = fluid_i || (wall_i && (prm.wall_density_diffusion || cut_i));
 
         Tensor<Dim> grad_u = Tensor<Dim>::Zero();
         // One neighbour l (its velocity passed in: mirror images have the normal component flipped).
         auto pair = [&](std::uint32_t j, const Vec<Dim>& dx, Real r2, const Vec<Dim>& v_j) {
             const bool fluid_j = is_fluid(kind[j]);
             // Walls and buffers see only fluid; inflow particles also see walls (Fig. 6.2), and
-            // walls see outflow particles, the flow continuing into an outlet buffer (WallCut).
-            const bool wall_from_outflow = is_wall(kind[i]) && is_outflow(kind[j]);
+            // walls see outflow particles, the flow continuing into an outlet buffer (only walls
+            // next to an outlet have them in reach, and those keep just the diffusion: WallCut).
+            const bool wall_from_outflow = wall_i && is_outflow(kind[j]);
             if (!fluid_i && !fluid_j && !(is_inflow(kind[i]) && is_wall(kind[j])) && !wall_from_outflow) return;
             const Vec<Dim> grad_w = dx * kernel.gradient_factor(std::sqrt(r2));
             const Vec<Dim> u_ij = v_i - v_j;
