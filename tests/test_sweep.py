@@ -157,6 +157,19 @@ def test_cache_key_follows_the_study_defaults(monkeypatch):
     assert sweep.case_key({"speed": 20.0}) != key
 
 
+def test_an_integer_for_a_float_parameter_is_the_same_case():
+    # `sphlab sweep jet --axis speed=20,30` parses 20 as an int; the preset's sweep has 20.0. Both
+    # must be one case (one cache entry), and an integer parameter must stay an integer.
+    from sphlab import study
+
+    ints, floats = Sweep("jet", "quick", {"speed": [20, 30]}), Sweep("jet", "quick", {"speed": [20.0, 30.0]})
+    assert [ints.case_key(c) for c in ints.cases()] == [floats.case_key(c) for c in floats.cases()]
+    p = study.parameters(study.load("jet"), "quick", {"speed": 20, "resolution": 30, "shifting": True})
+    assert type(p["speed"]) is float and type(p["resolution"]) is int and p["shifting"] is True
+    assert Sweep("jet", "quick", {"speed": [20.5]}).case_key({"speed": 20.5}) not in \
+        [floats.case_key(c) for c in floats.cases()]
+
+
 def test_unreachable_scheduler_fails_fast(tmp_path):
     with socket.socket() as s:  # a port nothing listens on
         s.bind(("127.0.0.1", 0))

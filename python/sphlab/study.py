@@ -69,13 +69,31 @@ def parameters(study: ModuleType, preset: str, overrides: dict[str, Any] | None 
     unknown = sorted(set(overrides or {}) - known)
     if unknown:
         raise KeyError(f"unknown parameter(s) {unknown} for this study; known: {sorted(known)}")
-    params.update(overrides or {})
+    params.update({k: _as_type_of(known_value(study, k), v) for k, v in (overrides or {}).items()})
     params["preset"] = preset
     reason = params.get("too_large_for_this_machine")
     if reason and not force:
         raise RuntimeError(f"preset {preset!r} is too large for this machine: {reason}. "
                            "Run it on a bigger machine with force=True (CLI: --force).")
     return params
+
+
+def known_value(study: ModuleType, name: str) -> Any:
+    """The value a study gives ``name`` without overrides: its DEFAULTS, else the first preset
+    that sets it (None if neither does)."""
+    defaults = getattr(study, "DEFAULTS", {})
+    if name in defaults:
+        return defaults[name]
+    return next((p[name] for p in study.PRESETS.values() if name in p), None)
+
+
+def _as_type_of(known: Any, value: Any) -> Any:
+    """An integer given where the study's value is a float becomes that float, so that
+    ``--set speed=20`` or ``--axis speed=20,30`` is the same case (and sweep cache key) as the
+    preset's 20.0; anything else passes unchanged."""
+    if isinstance(known, float) and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
 
 
 def sweep_axes(study: ModuleType, preset: str, overrides: dict[str, Any] | None = None) -> dict[str, list] | None:
