@@ -38,10 +38,12 @@ def brute_pairs(points: np.ndarray, lower, upper, periodic, support: float) -> t
     return set(zip(i.tolist(), j.tolist())), set(zip(ai.tolist(), aj.tolist()))
 
 
-def engine_pairs(points: np.ndarray, lower, upper, periodic, support: float) -> set:
+def engine_pairs(points: np.ndarray, lower, upper, periodic, support: float, half: bool = False) -> set:
+    """The engine's pairs; ``half``: from the half stencil (each pair visited once, for symmetric
+    evaluation), which must give the same set without duplicates."""
     fn = _engine.neighbour_pairs_2d if points.shape[1] == 2 else _engine.neighbour_pairs_3d
     i, j = fn(np.ascontiguousarray(points), np.asarray(lower, float), np.asarray(upper, float), list(periodic),
-              float(support))
+              float(support), half)
     i, j = np.asarray(i), np.asarray(j)
     assert i.shape == j.shape and i.ndim == 1
     assert np.all(i < j), "pairs must be reported with i < j"
@@ -56,10 +58,11 @@ def check_same(points: np.ndarray, lower, upper, periodic, support: float, min_p
     assert np.all((points >= lo) & (points < up)), "test set-up: points must lie in [lower, upper)"
     expected, ambiguous = brute_pairs(points, lo, up, periodic, support)
     assert len(expected) >= min_pairs, "test set-up: too few pairs to be a meaningful comparison"
-    got = engine_pairs(points, lo, up, periodic, support)
-    missing, extra = expected - got - ambiguous, got - expected - ambiguous
-    assert not missing and not extra, (f"{len(missing)} pairs missing (e.g. {sorted(missing)[:5]}), "
-                                       f"{len(extra)} spurious (e.g. {sorted(extra)[:5]})")
+    for half in (False, True):
+        got = engine_pairs(points, lo, up, periodic, support, half)
+        missing, extra = expected - got - ambiguous, got - expected - ambiguous
+        assert not missing and not extra, (f"half={half}: {len(missing)} pairs missing (e.g. {sorted(missing)[:5]}), "
+                                           f"{len(extra)} spurious (e.g. {sorted(extra)[:5]})")
 
 
 def periodic_cases(dim: int) -> list[tuple[bool, ...]]:

@@ -43,7 +43,7 @@ ROOT = next((p for p in (Path.cwd(), Path(__file__).resolve().parents[2]) if (p 
 
 @dataclass(frozen=True)
 class Variant:
-    lever: str        # the issue's lever, one letter (a)-(g) of the brief
+    lever: str        # the issue's lever, one letter (a)-(i)
     changed: str      # what differs from the default
     flags: str = ""   # SPHLAB_EXTRA_FLAGS of its build ("" = the release engine)
     inviscid: bool = False  # scene variant: no viscosity, no density diffusion (default build)
@@ -63,14 +63,20 @@ VARIANTS: dict[str, Variant] = {
                                     "permutation of the 12 state arrays", "-DSPHLAB_CELL_INDEX_ONLY=1"),
     "fused_pr2": Variant("e", "P/rho^2 computed per pair inside the loop instead of a pre-pass",
                          "-DSPHLAB_FUSED_PR2=1"),
+    "cells_per_support_2": Variant("h", "neighbour cells of half a kernel support, 5 per axis searched (125 in 3-D) "
+                                        "instead of 3 cells of a support: fewer candidates per neighbour",
+                                   "-DSPHLAB_CELLS_PER_SUPPORT=2"),
+    "cells_per_support_3": Variant("h", "neighbour cells of a third of a support, 7 per axis searched",
+                                   "-DSPHLAB_CELLS_PER_SUPPORT=3"),
+    "half_pairs": Variant("i", "each pair evaluated once from a half stencil, its terms added to both particles "
+                               "in per-thread accumulators (Newton's third law); the scenes this covers only",
+                          "-DSPHLAB_HALF_PAIRS=1"),
     "inviscid": Variant("f", "scene without artificial viscosity and density diffusion (their compile-time "
                              "specialisation; default build)", inviscid=True),
 }
 NOT_TRIED = [
     ("single-precision relative positions/velocities", "a large change (mixed-precision storage and kernels through "
      "every equation, plus the Taylor-Green/dam-break error study the issue asks for); not tried"),
-    ("symmetric (half-pair) evaluation", "needs scatter writes to j (atomics or per-thread buffers/colouring) and "
-     "breaks the gather form that makes results bitwise identical across thread counts; not tried"),
     ("std::function/virtual calls, allocation in the step", "already absent: one function pointer per pass "
      "(dispatch table), the pair term is an inlined lambda, scratch arrays are reused; nothing to measure"),
 ]
@@ -192,7 +198,10 @@ def worker(spec: dict[str, Any]) -> None:
     if spec["mode"] == "accuracy":
         out.update(accuracy_numbers(spec.get("state_file")))
     else:
-        scene = bench.dambreak_scene(spec["resolution"], "verlet", spec["inviscid"])
+        if spec.get("dim", 2) == 3:
+            scene = bench.dambreak_3d_scene(spec["resolution"], "verlet")
+        else:
+            scene = bench.dambreak_scene(spec["resolution"], "verlet", spec["inviscid"])
         out["timings"] = []
         for t in spec["threads"]:
             idle = wait_idle(t - 0.3, spec["wait"])
@@ -292,7 +301,8 @@ def markdown(report: dict[str, Any]) -> str:
     res, acc = report["results"], report.get("accuracy", {})
     base_acc = acc.get("default")
     lines = ["# Engine levers, one by one (ratios from one run)", "",
-             f"Scene: 2-D dam break of `sphlab.bench`, N = {report['particles']}, h/dx = 1.3, Verlet, full physics "
+             f"Scene: {report.get('dim', 2)}-D dam break of `sphlab.bench`, N = {report['particles']}, h/dx = 1.3, "
+             "Verlet, full physics "
              f"unless stated; {report['steps']} timed steps after {report['warmup']} warm-up steps; fastest of "
              f"{report['repeats']} interleaved repeats per (variant, threads), each in a fresh process after waiting "
              "for idle CPUs. Ratio = variant wall time / default wall time in the same run (< 1: faster).", "",
@@ -437,6 +447,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--source", default=ROOT, type=Path, help="source tree to build the variants from")
     ap.add_argument("--scratch", default=SCRATCH, type=Path)
     ap.add_argument("--size", type=float, default=1e5, help="dam-break particles (default 1e5)")
+    ap.add_argument("--dim", type=int, choices=(2, 3), default=2,
+                    help="the 2-D dam break (default) or the 3-D one of sphlab.bench (full physics only)")
     ap.add_argument("--steps", type=int, default=150, help="timed steps (default 150)")
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--repeats", type=int, default=3, help="interleaved repeats, fastest kept (default 3)")
@@ -469,7 +481,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from sphlab.provenance import git_commit
 
     threads = [int(t) for t in args.threads.split(",")]
-    r = bench.nearest(bench.dambreak_count, args.size)
+    if args.dim == 3 and any(VARIANTS[n].inviscid for n in names):
+        ap.error("--dim 3: the inviscid scene variant is 2-D only")
+    r = bench.nearest(bench.dambreak_count if args.dim == 2 else bench.dambreak_3d_count, args.size)
     warmup = max(2, args.steps // 10)
     load0 = os.getloadavg()[0]
     print(f"load average at start: {load0:.2f}", flush=True)
@@ -478,7 +492,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         order = names[rep % len(names):] + names[:rep % len(names)]  # rotate who goes first
         for n in order:
             spec = {"mode": "timing", "variant": n, "extension": ext[n], "resolution": r, "inviscid":
-                    VARIANTS[n].inviscid, "threads": threads, "steps": args.steps, "warmup": warmup,
+                    VARIANTS[n].inviscid, "dim": args.dim, "threads": threads, "steps": args.steps, "warmup": warmup,
                     "wait": args.wait_idle}
             res = call_worker(spec)
             runs[n] += res["timings"]
@@ -498,7 +512,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     spread = {str(t): max(x["wall_time"] for x in runs["default"] if x["threads"] == t)
               / min(x["wall_time"] for x in runs["default"] if x["threads"] == t) for t in threads}
     report = {"command": "python -m sphlab.bench_levers " + " ".join(argv if argv is not None else sys.argv[1:]),
-              "particles": results["default"][str(threads[0])]["particles"], "steps": args.steps, "warmup": warmup,
+              "particles": results["default"][str(threads[0])]["particles"], "dim": args.dim, "steps": args.steps, "warmup": warmup,
               "repeats": args.repeats, "threads": threads, "results": results, "runs": runs, "accuracy": accuracy,
               "flags": {n: VARIANTS[n].flags for n in names}, "machine": bench.machine_info(),
               "load_start": load0, "load_end": os.getloadavg()[0], "git_commit": git_commit(),

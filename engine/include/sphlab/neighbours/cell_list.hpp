@@ -1,9 +1,10 @@
-// Cell-linked list neighbour search (cell edge >= kernel support), standalone: no physics here.
+// Cell-linked list neighbour search, standalone: no physics here.
 //
-// Particles are reordered so that each cell's particles are contiguous in memory; cells are
-// numbered with x fastest, so the three cells of a row in x form one contiguous range.
-// Periodic axes wrap with the minimum-image shift; they need at least 3 cells so that no
-// neighbour cell is visited twice.
+// The cell edge is the kernel support divided by SPHLAB_CELLS_PER_SUPPORT (R), and a search visits
+// the 2R+1 cells along each axis around the point's cell. Particles are reordered so that each
+// cell's particles are contiguous in memory; cells are numbered with x fastest, so the 2R+1
+// cells of a row in x form one contiguous range. Periodic axes wrap with the minimum-image shift;
+// they need at least three supports (so at least 2R+1 cells): no neighbour cell is visited twice.
 //
 // Benchmark build variant SPHLAB_CELL_INDEX_ONLY=1 (python -m sphlab.bench_levers): the particles
 // stay in storage order and the cell list holds their indices in cell order; every search goes
@@ -12,6 +13,11 @@
 
 #ifndef SPHLAB_CELL_INDEX_ONLY
 #define SPHLAB_CELL_INDEX_ONLY 0
+#endif
+// Cells per kernel support (benchmark lever, python -m sphlab.bench_levers): smaller cells test
+// fewer candidates per neighbour ((2R+1)^Dim / R^Dim supports^Dim of candidates) for more ranges.
+#ifndef SPHLAB_CELLS_PER_SUPPORT
+#define SPHLAB_CELLS_PER_SUPPORT 1
 #endif
 
 #include <algorithm>
@@ -25,6 +31,9 @@
 #include "sphlab/core/types.hpp"
 
 namespace sphlab {
+
+inline constexpr int cells_per_support = SPHLAB_CELLS_PER_SUPPORT;
+static_assert(cells_per_support >= 1, "SPHLAB_CELLS_PER_SUPPORT must be a positive integer");
 
 template <int Dim>
 struct Grid {
@@ -50,11 +59,12 @@ struct Grid {
                 throw std::invalid_argument("domain upper bound must exceed lower bound on axis " + std::to_string(a));
             // The cell edge exceeds the support by a relative 1e-9 so that rounding in the cell
             // index can never put two points closer than the support two cells apart.
-            const double n = std::floor(g.extent[a] / (support * (1.0 + 1e-9)));
+            constexpr int R = cells_per_support;
+            const double n = std::floor(g.extent[a] / (support / R * (1.0 + 1e-9)));
             if (n > 1e7) throw std::invalid_argument("domain too large for the kernel support (over 1e7 cells per axis)");
             g.cells[a] = std::max(1, static_cast<int>(n));
-            if (periodic[a] && g.cells[a] < 3 && g.extent[a] >= 3.0 * support * (1.0 - 1e-12)) g.cells[a] = 3;
-            if (periodic[a] && g.cells[a] < 3)
+            if (periodic[a] && g.cells[a] < 3 * R && g.extent[a] >= 3.0 * support * (1.0 - 1e-12)) g.cells[a] = 3 * R;
+            if (periodic[a] && g.cells[a] < 3 * R)
                 throw std::invalid_argument("periodic axis " + std::to_string(a) +
                                             " must be at least 3 kernel supports long");
             g.inv_cell_size[a] = g.cells[a] / g.extent[a];
@@ -159,7 +169,66 @@ public:
         visit_axis<Dim - 1>(x, points, c, cursor, shift, f);
     }
 
+    // Half stencil: calls f(j, dx, r2) for the neighbours j of the stored point k that come
+    // "after" it (rows of cells ahead in the slower axes, and in its own row the points stored
+    // after k up to R cells ahead in x), so that over all k every unordered pair within the support
+    // is visited exactly once (for symmetric, half-pair evaluation).
+    template <class F>
+    void for_each_forward_neighbour_of(std::uint32_t k, const std::vector<Vec<Dim>>& points, F&& f) const {
+        static_assert(sizeof(F) > 0 && !SPHLAB_CELL_INDEX_ONLY, "the half stencil needs the points in cell order");
+        std::array<int, Dim> c;
+        std::size_t lin = sorted_cell_[k];
+        for (int a = 0; a < Dim; ++a) {
+            c[a] = static_cast<int>(lin % static_cast<std::size_t>(grid_.cells[a]));
+            lin /= static_cast<std::size_t>(grid_.cells[a]);
+        }
+        std::array<int, Dim> cursor = c;
+        Vec<Dim> shift = Vec<Dim>::Zero();
+        visit_axis_forward<Dim - 1>(k, points, c, cursor, shift, false, f);
+    }
+
 private:
+    template <int Axis, class F>
+    void visit_axis_forward(std::uint32_t k, const std::vector<Vec<Dim>>& points, const std::array<int, Dim>& centre,
+                            std::array<int, Dim>& c, Vec<Dim>& shift, bool ahead, F& f) const {
+        if constexpr (Axis == 0) {
+            if (ahead) {
+                visit_row(points[k], points, centre, c, shift, f);
+                return;
+            }
+            // The own row: the points stored after k in its cell and the R cells ahead in x.
+            const int n = grid_.cells[0];
+            const int hi = centre[0] + cells_per_support;
+            c[0] = std::min(hi, n - 1);
+            scan(points[k], points, k + 1, cell_start_[grid_.linear(c) + 1], shift, f);
+            if (grid_.periodic[0] && hi >= n) {
+                shift[0] = -grid_.extent[0];
+                c[0] = 0;
+                const std::uint32_t begin = cell_start_[grid_.linear(c)];
+                c[0] = hi - n;
+                scan(points[k], points, begin, cell_start_[grid_.linear(c) + 1], shift, f);
+                shift[0] = 0.0;
+            }
+            c[0] = centre[0];
+        } else {
+            const int n = grid_.cells[Axis];
+            for (int o = ahead ? -cells_per_support : 0; o <= cells_per_support; ++o) {
+                int m = centre[Axis] + o;
+                Real s = 0.0;
+                if (m < 0 || m >= n) {
+                    if (!grid_.periodic[Axis]) continue;
+                    s = (m < 0) ? grid_.extent[Axis] : -grid_.extent[Axis];
+                    m = (m + n) % n;
+                }
+                c[Axis] = m;
+                shift[Axis] = s;
+                visit_axis_forward<Axis - 1>(k, points, centre, c, shift, ahead || o > 0, f);
+            }
+            c[Axis] = centre[Axis];
+            shift[Axis] = 0.0;
+        }
+    }
+
     // Recurses over the axes from the slowest down to axis 1; axis 0 is handled as a range.
     template <int Axis, class F>
     void visit_axis(const Vec<Dim>& x, const std::vector<Vec<Dim>>& points, const std::array<int, Dim>& centre,
@@ -168,7 +237,7 @@ private:
             visit_row(x, points, centre, c, shift, f);
         } else {
             const int n = grid_.cells[Axis];
-            for (int o = -1; o <= 1; ++o) {
+            for (int o = -cells_per_support; o <= cells_per_support; ++o) {
                 int k = centre[Axis] + o;
                 Real s = 0.0;
                 if (k < 0 || k >= n) {
@@ -189,7 +258,7 @@ private:
     void visit_row(const Vec<Dim>& x, const std::vector<Vec<Dim>>& points, const std::array<int, Dim>& centre,
                    std::array<int, Dim>& c, Vec<Dim>& shift, F& f) const {
         const int n = grid_.cells[0];
-        const int lo = centre[0] - 1, hi = centre[0] + 1;
+        const int lo = centre[0] - cells_per_support, hi = centre[0] + cells_per_support;
         if (!grid_.periodic[0] || (lo >= 0 && hi < n)) {
             c[0] = std::max(lo, 0);
             const std::uint32_t begin = cell_start_[grid_.linear(c)];

@@ -8,6 +8,12 @@
 #include "sphlab/kernels/cubic_spline.hpp"
 #include "sphlab/kernels/wendland.hpp"
 #include "sphlab/solver/dispatch.hpp"
+#ifndef SPHLAB_HALF_PAIRS
+#define SPHLAB_HALF_PAIRS 0
+#endif
+#if SPHLAB_HALF_PAIRS
+#include "sphlab/solver/interaction_half_pairs.hpp"
+#endif
 
 namespace sphlab {
 
@@ -19,6 +25,10 @@ struct DispatchRow {
 
 template <int Dim, template <int> class K, ViscosityType V, bool D, bool S>
 constexpr DispatchRow<Dim> row(KernelType k) {
+#if SPHLAB_HALF_PAIRS  // benchmark variant (interaction_half_pairs.hpp) for the rows it covers
+    if constexpr (half_pairs_support<Features<V, D, S>>)
+        return {{k, V, D, S}, &compute_interactions_half_pairs<Dim, K<Dim>, Features<V, D, S>>};
+#endif
     return {{k, V, D, S}, &compute_interactions<Dim, K<Dim>, Features<V, D, S>>};
 }
 
