@@ -30,4 +30,4 @@ def test_markdown_table_from_synthetic_report(tmp_path):
     assert len(rows) == 3
     assert "bitwise identical" in next(r for r in rows if "fused_pr2" in r)
     assert "differ (roundoff)" in next(r for r in rows if "fast_math" in r)
-    assert "## Not tried" in md and "symmetric" in md
+    assert "## Not tried" in md and "single-precision" in md
