@@ -147,15 +147,10 @@ public:
     // pair interacts both ways and pairwise forces conserve momentum exactly.
     template <class F>
     void for_each_neighbour_of(std::uint32_t k, const std::vector<Vec<Dim>>& points, F&& f) const {
-        std::array<int, Dim> c;
-        std::size_t lin = sorted_cell_[k];
-        for (int a = 0; a < Dim; ++a) {
-            c[a] = static_cast<int>(lin % static_cast<std::size_t>(grid_.cells[a]));
-            lin /= static_cast<std::size_t>(grid_.cells[a]);
-        }
+        const std::array<int, Dim> c = sorted_coordinates(k);
         std::array<int, Dim> cursor = c;
         Vec<Dim> shift = Vec<Dim>::Zero();
-        visit_axis<Dim - 1>(points[k], points, c, cursor, shift, f);
+        visit_axis<Dim - 1, false>(points[k], k, points, c, cursor, shift, false, f);
     }
 
     // Calls f(j, dx, r2) for every stored point j with |x - x_j|^2 < support^2, where dx is the
@@ -166,7 +161,7 @@ public:
         for (int a = 0; a < Dim; ++a) c[a] = grid_.coordinate(x[a], a);
         std::array<int, Dim> cursor = c;  // the cell being visited; c stays the centre
         Vec<Dim> shift = Vec<Dim>::Zero();
-        visit_axis<Dim - 1>(x, points, c, cursor, shift, f);
+        visit_axis<Dim - 1, false>(x, 0, points, c, cursor, shift, false, f);
     }
 
     // Half stencil: calls f(j, dx, r2) for the neighbours j of the stored point k that come
@@ -176,43 +171,53 @@ public:
     template <class F>
     void for_each_forward_neighbour_of(std::uint32_t k, const std::vector<Vec<Dim>>& points, F&& f) const {
         static_assert(sizeof(F) > 0 && !SPHLAB_CELL_INDEX_ONLY, "the half stencil needs the points in cell order");
+        const std::array<int, Dim> c = sorted_coordinates(k);
+        std::array<int, Dim> cursor = c;
+        Vec<Dim> shift = Vec<Dim>::Zero();
+        visit_axis<Dim - 1, true>(points[k], k, points, c, cursor, shift, false, f);
+    }
+
+private:
+    // The cell coordinates of the cell the stored point k was sorted into.
+    std::array<int, Dim> sorted_coordinates(std::uint32_t k) const {
         std::array<int, Dim> c;
         std::size_t lin = sorted_cell_[k];
         for (int a = 0; a < Dim; ++a) {
             c[a] = static_cast<int>(lin % static_cast<std::size_t>(grid_.cells[a]));
             lin /= static_cast<std::size_t>(grid_.cells[a]);
         }
-        std::array<int, Dim> cursor = c;
-        Vec<Dim> shift = Vec<Dim>::Zero();
-        visit_axis_forward<Dim - 1>(k, points, c, cursor, shift, false, f);
+        return c;
     }
 
-private:
-    template <int Axis, class F>
-    void visit_axis_forward(std::uint32_t k, const std::vector<Vec<Dim>>& points, const std::array<int, Dim>& centre,
-                            std::array<int, Dim>& c, Vec<Dim>& shift, bool ahead, F& f) const {
+    // Recurses over the axes from the slowest down to axis 1; axis 0 is handled as a range. Half:
+    // the half stencil of the stored point k (for_each_forward_neighbour_of); `ahead` says that a
+    // slower axis already stepped forward, so this axis takes all its offsets.
+    template <int Axis, bool Half, class F>
+    void visit_axis(const Vec<Dim>& x, std::uint32_t k, const std::vector<Vec<Dim>>& points,
+                    const std::array<int, Dim>& centre, std::array<int, Dim>& c, Vec<Dim>& shift, bool ahead,
+                    F& f) const {
         if constexpr (Axis == 0) {
-            if (ahead) {
-                visit_row(points[k], points, centre, c, shift, f);
+            if (!Half || ahead) {
+                visit_row(x, points, centre, c, shift, f);
                 return;
             }
             // The own row: the points stored after k in its cell and the R cells ahead in x.
             const int n = grid_.cells[0];
             const int hi = centre[0] + cells_per_support;
             c[0] = std::min(hi, n - 1);
-            scan(points[k], points, k + 1, cell_start_[grid_.linear(c) + 1], shift, f);
+            scan(x, points, k + 1, cell_start_[grid_.linear(c) + 1], shift, f);
             if (grid_.periodic[0] && hi >= n) {
                 shift[0] = -grid_.extent[0];
                 c[0] = 0;
                 const std::uint32_t begin = cell_start_[grid_.linear(c)];
                 c[0] = hi - n;
-                scan(points[k], points, begin, cell_start_[grid_.linear(c) + 1], shift, f);
+                scan(x, points, begin, cell_start_[grid_.linear(c) + 1], shift, f);
                 shift[0] = 0.0;
             }
             c[0] = centre[0];
         } else {
             const int n = grid_.cells[Axis];
-            for (int o = ahead ? -cells_per_support : 0; o <= cells_per_support; ++o) {
+            for (int o = (Half && !ahead) ? 0 : -cells_per_support; o <= cells_per_support; ++o) {
                 int m = centre[Axis] + o;
                 Real s = 0.0;
                 if (m < 0 || m >= n) {
@@ -222,32 +227,7 @@ private:
                 }
                 c[Axis] = m;
                 shift[Axis] = s;
-                visit_axis_forward<Axis - 1>(k, points, centre, c, shift, ahead || o > 0, f);
-            }
-            c[Axis] = centre[Axis];
-            shift[Axis] = 0.0;
-        }
-    }
-
-    // Recurses over the axes from the slowest down to axis 1; axis 0 is handled as a range.
-    template <int Axis, class F>
-    void visit_axis(const Vec<Dim>& x, const std::vector<Vec<Dim>>& points, const std::array<int, Dim>& centre,
-                    std::array<int, Dim>& c, Vec<Dim>& shift, F& f) const {
-        if constexpr (Axis == 0) {
-            visit_row(x, points, centre, c, shift, f);
-        } else {
-            const int n = grid_.cells[Axis];
-            for (int o = -cells_per_support; o <= cells_per_support; ++o) {
-                int k = centre[Axis] + o;
-                Real s = 0.0;
-                if (k < 0 || k >= n) {
-                    if (!grid_.periodic[Axis]) continue;
-                    s = (k < 0) ? grid_.extent[Axis] : -grid_.extent[Axis];
-                    k = (k + n) % n;
-                }
-                c[Axis] = k;
-                shift[Axis] = s;
-                visit_axis<Axis - 1>(x, points, centre, c, shift, f);
+                visit_axis<Axis - 1, Half>(x, k, points, centre, c, shift, ahead || o > 0, f);
             }
             c[Axis] = centre[Axis];
             shift[Axis] = 0.0;
