@@ -110,7 +110,6 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
 #pragma omp parallel for schedule(static)
     for (std::ptrdiff_t i = 0; i < n; ++i) {
         Real sum[W] = {};
-        sum[Dim + 2] = 0.0;
         for (int t = 0; t < threads; ++t) {
             const Real* x = buffers + (static_cast<std::size_t>(t) * static_cast<std::size_t>(n) + i) * W;
             for (int c = 0; c < Dim + 2; ++c) sum[c] += x[c];
