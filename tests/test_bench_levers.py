@@ -7,10 +7,10 @@ from sphlab import bench_levers as bl
 
 
 def test_verdict_rule():
-    assert bl.verdict("fused_pr2", 0.90, 0.92, True).startswith("pays, bitwise identical")
+    assert bl.verdict("cells_per_support_2", 0.90, 0.92, True).startswith("pays, bitwise identical")
     assert bl.verdict("fast_math", 0.90, 0.92, False).startswith("pays but changes results")
-    assert bl.verdict("fused_pr2", 1.05, 1.10, True).startswith("slower")
-    assert bl.verdict("schedule_guided", 1.00, 0.97, True).startswith("no gain")
+    assert bl.verdict("cells_per_support_2", 1.05, 1.10, True).startswith("slower")
+    assert bl.verdict("cells_per_support_3", 1.00, 0.97, True).startswith("no gain")
     assert "not portable" in bl.verdict("march_native", 0.8, 0.8, False)
 
 
@@ -20,14 +20,14 @@ def test_markdown_table_from_synthetic_report(tmp_path):
            "dambreak_velocity_rms_rel_diff": 0.0, "tg_max_position_diff_dx": 0.0, "tg_velocity_rms_rel_diff": 0.0}
     report = {"particles": 1000, "steps": 10, "warmup": 2, "repeats": 1, "threads": [1, 2],
               "results": {n: {str(t): {"ratio": r, "particle_steps_per_s": 1e6 * t} for t in (1, 2)}
-                          for n, r in (("default", 1.0), ("fused_pr2", 1.1), ("fast_math", 0.9))},
-              "accuracy": {"default": acc, "fused_pr2": acc,
+                          for n, r in (("default", 1.0), ("cells_per_support_2", 1.1), ("fast_math", 0.9))},
+              "accuracy": {"default": acc, "cells_per_support_2": acc,
                            "fast_math": {**acc, "dambreak_digest": "c", "dambreak_max_position_diff_dx": 1e-3}},
               "machine": {"cpu_model": "x", "cpu_count": 2}, "load_start": 0.1, "load_end": 0.2,
               "command": "python -m sphlab.bench_levers", "default_spread": {"1": 1.02, "2": 1.04}}
     md = bl.markdown(report)
     rows = [ln for ln in md.splitlines() if ln.startswith("| (")]
     assert len(rows) == 3
-    assert "bitwise identical" in next(r for r in rows if "fused_pr2" in r)
+    assert "bitwise identical" in next(r for r in rows if "cells_per_support_2" in r)
     assert "differ (roundoff)" in next(r for r in rows if "fast_math" in r)
     assert "## Not tried" in md and "single-precision" in md

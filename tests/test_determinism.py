@@ -1,11 +1,18 @@
-"""Determinism: the same scene gives bitwise-identical results for the same thread count, and -
-because every sum is gathered per particle in a fixed neighbour order and all reductions are
-exact (min/max) or serial - also across thread counts: the bound stated here is zero."""
+"""Determinism: the same scene gives bitwise-identical results for the same thread count, and
+across thread counts too: the bound stated here is zero. The gather loop sums per particle in a
+fixed neighbour order; the half-pair loop runs the cells colour by colour, the cells of one colour
+writing to disjoint particles, so each particle receives its terms in the same order on any number
+of threads; all reductions are exact (min/max) or serial."""
 
 import numpy as np
+import pytest
 import xarray as xr
+from conftest import hydrostatic_tank
 
+from sphlab import geometry
 from sphlab.run import run
+from sphlab.scene import Body
+from sphlab.scenes import taylor_green
 from sphlab.studies import dambreak
 
 
@@ -19,3 +26,20 @@ def test_same_threads_bitwise_and_across_threads_bitwise():
     xr.testing.assert_identical(a, b)
     for name in ("position", "velocity", "density", "floor_kernel_sum", "right_wall_pressure", "kinetic_energy"):
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
+
+
+def _tank_with_body():
+    scene = hydrostatic_tank(dx=0.02, end_time=0.05, sound_coefficient=20.0)
+    block = geometry.box((0.2, 0.14), (0.3, 0.24), 0.02)
+    scene.fluids[0].points = geometry.remove_near(scene.fluids[0].points, block, 0.01)
+    scene.bodies = [Body("block", block)]
+    return scene
+
+
+@pytest.mark.parametrize("make", [lambda: taylor_green(30, end_time=0.05), _tank_with_body],
+                         ids=["taylor_green_shifting_laminar", "tank_with_body"])
+def test_half_pair_features_are_bitwise_across_threads(make):
+    """Shifting and laminar viscosity (Taylor-Green), a body's force (tank): 1 and 2 threads agree bitwise."""
+    one, two = (run(make(), threads=t, progress=False).drop_attrs() for t in (1, 2))
+    for name, var in one.data_vars.items():
+        assert np.array_equal(var.values, two[name].values, equal_nan=True), name

@@ -252,3 +252,50 @@ def test_pair_one_ulp_inside_support_across_two_faces() -> None:
         pts = np.array([[a, 0.5], [b, 0.5]])
         expected = {(0, 1)} if (b - a) ** 2 < support**2 else set()
         assert engine_pairs(pts, (lower, 0.0), (upper, 1.0), (False, False), support) == expected
+
+
+def check_colouring(points: np.ndarray, lower, upper, periodic, support: float) -> int:
+    """The half stencil's colour classes (what the half-pair interaction pass runs in parallel):
+    every point is listed once, walking the colours visits every pair once, and within one colour
+    no two cells write to the same cell (a cell writes to itself and to its neighbours' cells).
+    Returns the number of colours."""
+    fn = _engine.half_stencil_colouring_2d if points.shape[1] == 2 else _engine.half_stencil_colouring_3d
+    out = fn(np.ascontiguousarray(points), np.asarray(lower, float), np.asarray(upper, float), list(periodic),
+             float(support))
+    cell, cell_colour = np.asarray(out["cell"]), np.asarray(out["cell_colour"])
+    assert sorted(np.asarray(out["point"]).tolist()) == list(range(len(points))), "every point listed exactly once"
+    assert len(set(cell.tolist())) == len(cell), "a cell listed twice"
+    half = engine_pairs(points, lower, upper, periodic, support, half=True)  # checked against brute force above
+    assert len(np.asarray(out["pair_colour"])) == len(half), "walking the colours must visit every pair once"
+    pair_colour = np.asarray(out["pair_colour"])
+    source, target = np.asarray(out["pair_source_cell"]), np.asarray(out["pair_target_cell"])
+    for q in range(out["colour_count"]):
+        writers: dict[int, set[int]] = {int(c): {int(c)} for c in cell[cell_colour == q]}
+        for s, t in zip(source[pair_colour == q].tolist(), target[pair_colour == q].tolist()):
+            writers.setdefault(t, set()).add(s)
+        shared = {t: w for t, w in writers.items() if len(w) > 1}
+        assert not shared, f"colour {q}: cells written from several cells of the colour, e.g. {list(shared.items())[:3]}"
+    return int(out["colour_count"])
+
+
+@pytest.mark.parametrize("dim,periodic", [(d, p) for d in (2, 3) for p in periodic_cases(d)],
+                         ids=[f"{d}d-{i}" for d in (2, 3) for i in case_ids(d)])
+def test_half_stencil_colours_write_to_disjoint_cells(dim: int, periodic: tuple[bool, ...]) -> None:
+    """Non-integer cell counts (7, 5 and 6 cells) leave periodic axes whose count the colour period
+    (3 along the faster axes, 2 along the slowest) does not divide: their last cells wrap onto the
+    first and need colours of their own."""
+    rng = np.random.default_rng(700 + dim + int("".join(str(int(p)) for p in periodic), 2))
+    lower, upper = NONINT[dim]
+    pts = np.concatenate([uniform_points(rng, 900 if dim == 2 else 1500, lower, upper),
+                          clustered_points(rng, lower, upper, periodic, NONINT_SUPPORT)])
+    colours = check_colouring(pts, lower, upper, periodic, NONINT_SUPPORT)
+    assert colours >= (6 if dim == 2 else 18)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_half_stencil_colours_on_the_shortest_periodic_axes(dim: int) -> None:
+    """Three cells on every periodic axis: the slowest axis' period 2 leaves one wrapping cell."""
+    rng = np.random.default_rng(800 + dim)
+    s = 0.125
+    lower, upper = np.zeros(dim), np.full(dim, 3 * s)
+    check_colouring(uniform_points(rng, 300 if dim == 2 else 600, lower, upper), lower, upper, (True,) * dim, s)

@@ -67,14 +67,18 @@ def test_stress_converges_to_closed_form_in_sinusoidal_shear(dim, coarse, fine, 
     assert e_coarse[0] > 1.8 * e_fine[0], (e_coarse, e_fine)
 
 
-def test_zero_coefficients_reproduce_the_laminar_loop_exactly():
+def test_zero_coefficients_reproduce_the_laminar_loop_to_round_off():
+    """SPS runs the gather loop, laminar viscosity the half-pair loop (interaction_half_pairs.hpp):
+    with zero closure coefficients the two give the same run up to summation order (measured after
+    200 steps: 8.9e-15 dx in position, 2.3e-15 U in velocity)."""
     nu = 0.01
     laminar = run(taylor_green(20, end_time=0.05, reynolds=1 / nu), progress=False, threads=1)
     scene = taylor_green(20, end_time=0.05, reynolds=1 / nu)
     scene.physics = Physics(**{**scene.physics.__dict__, "viscosity": SPSViscosity(nu, 0.0, 0.0)})
     sps = run(scene, progress=False, threads=1)
-    np.testing.assert_array_equal(sps["position"].values, laminar["position"].values)
-    np.testing.assert_array_equal(sps["velocity"].values, laminar["velocity"].values)
+    dx = 1 / 20
+    np.testing.assert_allclose(sps["position"].values, laminar["position"].values, rtol=0, atol=1e-12 * dx)
+    np.testing.assert_allclose(sps["velocity"].values, laminar["velocity"].values, rtol=0, atol=1e-12)
 
 
 def test_sps_force_conserves_momentum_in_periodic_box():

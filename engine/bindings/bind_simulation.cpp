@@ -45,6 +45,12 @@ void bind_simulation_dim(py::module_& m, const std::string& suffix) {
         .def_property_readonly("step", &S::step_count)
         .def_property_readonly("last_dt", &S::last_dt)
         .def("refresh_pressure", &S::refresh_pressure)
+        .def("interaction_forms_difference", [](S& s) {
+            py::dict d;
+            for (const auto& [name, value] : s.interaction_forms_difference()) d[py::str(name)] = value;
+            return d;
+        }, "For tests: the largest difference of each rate between the interaction pass and its gather form "
+           "on the current state, relative to the largest magnitude (round-off, or 0 where the two are one loop).")
         .def("clock", [](const S& s) {
             const auto c = s.clock();
             py::dict d;

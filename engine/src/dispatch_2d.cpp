@@ -2,5 +2,9 @@
 
 namespace sphlab {
 template <>
-InteractionFn<2> select_interaction<2>(const PhysicsChoice& choice) { return select_from_table<2>(choice); }
+InteractionFn<2> select_interaction<2>(const PhysicsChoice& choice) { return row_from_table<2>(choice).fn; }
+template <>
+InteractionFn<2> select_gather_interaction<2>(const PhysicsChoice& choice) {
+    return row_from_table<2>(choice).gather;
+}
 }  // namespace sphlab

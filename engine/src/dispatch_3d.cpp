@@ -2,5 +2,9 @@
 
 namespace sphlab {
 template <>
-InteractionFn<3> select_interaction<3>(const PhysicsChoice& choice) { return select_from_table<3>(choice); }
+InteractionFn<3> select_interaction<3>(const PhysicsChoice& choice) { return row_from_table<3>(choice).fn; }
+template <>
+InteractionFn<3> select_gather_interaction<3>(const PhysicsChoice& choice) {
+    return row_from_table<3>(choice).gather;
+}
 }  // namespace sphlab

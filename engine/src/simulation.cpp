@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <type_traits>
 
 #include "sphlab/equations/shifting.hpp"
 #include "sphlab/kernels/cubic_spline.hpp"
@@ -113,6 +114,7 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
     params_.particle_spacing = c.particle_spacing;
     params_.gravity = c.gravity;
     interaction_ = select_interaction<Dim>({c.kernel, c.viscosity, c.density_diffusion, c.shifting});
+    gather_interaction_ = select_gather_interaction<Dim>({c.kernel, c.viscosity, c.density_diffusion, c.shifting});
     cells_.configure(Grid<Dim>::make(c.domain_lower, c.domain_upper, c.periodic, 2.0 * c.smoothing_length));
 
     move_bodies(0.0);
@@ -284,6 +286,36 @@ void Simulation<Dim>::advance(Real t_end) {
         sample(false);
     }
     wrap_periodic();  // callers see positions inside the periodic box
+}
+
+template <int Dim>
+std::vector<std::pair<std::string, Real>> Simulation<Dim>::interaction_forms_difference() {
+    sort_particles();
+    ParticleSet<Dim> a = ps_, b = ps_;
+    interaction_(a, cells_, params_);
+    gather_interaction_(b, cells_, params_);
+    auto relative = [](const auto& x, const auto& y) {
+        Real diff = 0.0, scale = 0.0;
+        for (std::size_t i = 0; i < x.size(); ++i) {
+            if constexpr (std::is_same_v<std::decay_t<decltype(x[i])>, Real>) {
+                diff = std::max(diff, std::abs(x[i] - y[i]));
+                scale = std::max(scale, std::abs(y[i]));
+            } else {
+                diff = std::max(diff, (x[i] - y[i]).cwiseAbs().maxCoeff());
+                scale = std::max(scale, y[i].cwiseAbs().maxCoeff());
+            }
+        }
+        return scale > 0.0 ? diff / scale : diff;
+    };
+    std::vector<std::pair<std::string, Real>> out = {
+        {"acceleration", relative(a.acceleration, b.acceleration)},
+        {"density_rate", relative(a.density_rate, b.density_rate)},
+        {"max_viscous_rate", relative(a.max_viscous_rate, b.max_viscous_rate)}};
+    if (config_.shifting) {
+        out.emplace_back("concentration_gradient", relative(a.concentration_gradient, b.concentration_gradient));
+        out.emplace_back("position_divergence", relative(a.position_divergence, b.position_divergence));
+    }
+    return out;
 }
 
 template <int Dim>

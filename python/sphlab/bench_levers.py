@@ -50,27 +50,23 @@ class Variant:
 
 
 VARIANTS: dict[str, Variant] = {
-    "default": Variant("-", "release engine: -O3, portable x86-64, static schedule, P/rho^2 pre-pass, particles "
+    "default": Variant("-", "release engine: -O3, portable x86-64, half-pair loop over coloured cells (gather "
+                            "loop for open boundaries, symmetry planes, SPS), P/rho^2 pre-pass, particles "
                             "permuted into cell order every step"),
     "march_native": Variant("a", "-march=native (AVX-512 on this CPU) instead of portable x86-64", "-march=native"),
     "fast_math": Variant("b", "-ffast-math", "-ffast-math"),
-    "schedule_dynamic64": Variant("c", "interaction loop schedule(dynamic, 64) instead of static",
-                                  "-DSPHLAB_INTERACTION_SCHEDULE=1"),
-    "schedule_guided": Variant("c", "interaction loop schedule(guided) instead of static",
-                               "-DSPHLAB_INTERACTION_SCHEDULE=2"),
     "cell_index_only": Variant("d", "particles stay in storage order, the cell list holds their indices (one "
                                     "indirection per candidate, pair loop in cell order through the index); no "
-                                    "permutation of the 12 state arrays", "-DSPHLAB_CELL_INDEX_ONLY=1"),
-    "fused_pr2": Variant("e", "P/rho^2 computed per pair inside the loop instead of a pre-pass",
-                         "-DSPHLAB_FUSED_PR2=1"),
+                                    "permutation of the 12 state arrays; gather loop (the half pairs need cell order)",
+                                "-DSPHLAB_CELL_INDEX_ONLY=1 -DSPHLAB_HALF_PAIRS=0"),
     "cells_per_support_2": Variant("h", "neighbour cells of half a kernel support, 5 per axis searched (125 in 3-D) "
                                         "instead of 3 cells of a support: fewer candidates per neighbour",
                                    "-DSPHLAB_CELLS_PER_SUPPORT=2"),
     "cells_per_support_3": Variant("h", "neighbour cells of a third of a support, 7 per axis searched",
                                    "-DSPHLAB_CELLS_PER_SUPPORT=3"),
-    "half_pairs": Variant("i", "each pair evaluated once from a half stencil, its terms added to both particles "
-                               "in per-thread accumulators (Newton's third law); the scenes this covers only",
-                          "-DSPHLAB_HALF_PAIRS=1"),
+    "gather_loop": Variant("i", "every particle gathers from all its neighbours (each pair evaluated twice) instead "
+                                "of the default's half pairs (each pair once, its terms added to both particles, "
+                                "cells run colour by colour)", "-DSPHLAB_HALF_PAIRS=0"),
     "inviscid": Variant("f", "scene without artificial viscosity and density diffusion (their compile-time "
                              "specialisation; default build)", inviscid=True),
 }

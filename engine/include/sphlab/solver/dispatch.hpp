@@ -21,5 +21,9 @@ std::string describe(const PhysicsChoice& choice);
 // combination and the supported table. Defined in dispatch_2d.cpp / dispatch_3d.cpp.
 template <int Dim>
 InteractionFn<Dim> select_interaction(const PhysicsChoice& choice);
+// The gather form of the same loop (interaction.hpp), which the selected loop is for scenes the
+// half-pair form does not cover; for tests that compare the two forms.
+template <int Dim>
+InteractionFn<Dim> select_gather_interaction(const PhysicsChoice& choice);
 
 }  // namespace sphlab

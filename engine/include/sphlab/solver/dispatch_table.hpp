@@ -8,12 +8,7 @@
 #include "sphlab/kernels/cubic_spline.hpp"
 #include "sphlab/kernels/wendland.hpp"
 #include "sphlab/solver/dispatch.hpp"
-#ifndef SPHLAB_HALF_PAIRS
-#define SPHLAB_HALF_PAIRS 0
-#endif
-#if SPHLAB_HALF_PAIRS
 #include "sphlab/solver/interaction_half_pairs.hpp"
-#endif
 
 namespace sphlab {
 
@@ -21,15 +16,17 @@ template <int Dim>
 struct DispatchRow {
     PhysicsChoice choice;
     InteractionFn<Dim> fn;
+    InteractionFn<Dim> gather;  // the gather form of the same loop (tests compare the two)
 };
 
 template <int Dim, template <int> class K, ViscosityType V, bool D, bool S>
 constexpr DispatchRow<Dim> row(KernelType k) {
-#if SPHLAB_HALF_PAIRS  // benchmark variant (interaction_half_pairs.hpp) for the rows it covers
-    if constexpr (half_pairs_support<Features<V, D, S>>)
-        return {{k, V, D, S}, &compute_interactions_half_pairs<Dim, K<Dim>, Features<V, D, S>>};
-#endif
-    return {{k, V, D, S}, &compute_interactions<Dim, K<Dim>, Features<V, D, S>>};
+    using F = Features<V, D, S>;
+    constexpr InteractionFn<Dim> gather = &compute_interactions<Dim, K<Dim>, F>;
+    if constexpr (half_pairs_support<F>)  // the rows the half-pair loop covers
+        return {{k, V, D, S}, &compute_interactions_half_pairs<Dim, K<Dim>, F>, gather};
+    else
+        return {{k, V, D, S}, gather, gather};
 }
 
 template <int Dim>
@@ -62,14 +59,14 @@ const DispatchRow<Dim>* dispatch_table(std::size_t& count) {
 }
 
 template <int Dim>
-InteractionFn<Dim> select_from_table(const PhysicsChoice& c) {
+const DispatchRow<Dim>& row_from_table(const PhysicsChoice& c) {
     std::size_t count = 0;
     const DispatchRow<Dim>* table = dispatch_table<Dim>(count);
     for (std::size_t k = 0; k < count; ++k) {
         const PhysicsChoice& t = table[k].choice;
         if (t.kernel == c.kernel && t.viscosity == c.viscosity && t.density_diffusion == c.density_diffusion &&
             t.shifting == c.shifting)
-            return table[k].fn;
+            return table[k];
     }
     std::ostringstream msg;
     msg << "unsupported physics combination " << describe(c) << " in " << Dim << "-D; supported:";

@@ -1,5 +1,8 @@
-// The interaction pass: one loop over particles (gather form, no write conflicts) that fuses
-// every pairwise term the scene needs. Terms a scene does not use are removed at compile time.
+// The interaction pass in gather form: one loop over particles, each summing over all its
+// neighbours (every pair evaluated from both ends, no write conflicts), fusing every pairwise term
+// the scene needs; terms a scene does not use are removed at compile time. It holds the one-sided
+// rules of open-boundary buffers, symmetry planes and walls at outlets, and the SPS closure;
+// other scenes run its half-pair form (interaction_half_pairs.hpp), the same equations.
 #pragma once
 
 #include <algorithm>
@@ -14,24 +17,8 @@
 #include "sphlab/neighbours/cell_list.hpp"
 #include "sphlab/solver/features.hpp"
 
-// Benchmark build variants (python -m sphlab.bench_levers); the defaults below are the release
-// engine. SPHLAB_INTERACTION_SCHEDULE: OpenMP schedule of the pair loop, 0 static (default),
-// 1 dynamic,64, 2 guided. SPHLAB_FUSED_PR2=1: P/rho^2 computed inside the pair loop instead of a
-// pre-pass (same values bitwise). SPHLAB_CELL_INDEX_ONLY (cell_list.hpp): the loop visits the
-// particles in cell order through the cell list's index instead of in storage order.
-#ifndef SPHLAB_INTERACTION_SCHEDULE
-#define SPHLAB_INTERACTION_SCHEDULE 0
-#endif
-#ifndef SPHLAB_FUSED_PR2
-#define SPHLAB_FUSED_PR2 0
-#endif
-#if SPHLAB_INTERACTION_SCHEDULE == 1
-#define SPHLAB_INTERACTION_FOR _Pragma("omp parallel for schedule(dynamic, 64)")
-#elif SPHLAB_INTERACTION_SCHEDULE == 2
-#define SPHLAB_INTERACTION_FOR _Pragma("omp parallel for schedule(guided)")
-#else
-#define SPHLAB_INTERACTION_FOR _Pragma("omp parallel for schedule(static)")
-#endif
+// Benchmark build variant SPHLAB_CELL_INDEX_ONLY (cell_list.hpp, python -m sphlab.bench_levers):
+// the loop visits the particles in cell order through the cell list's index instead of in storage order.
 
 namespace sphlab {
 
@@ -107,9 +94,6 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
     const Real support = 2.0 * prm.h;
     const SymTensor<Dim>* sps_read = ps.sps_stress.data();
     SymTensor<Dim>* sps_write = ps.sps_stress_next.data();
-#if SPHLAB_FUSED_PR2
-#define SPHLAB_PR2(j) (pressure[j] / (rho[j] * rho[j]))
-#else
     // P/rho^2 once per particle instead of once per pair.
     // (thread_local: concurrent simulations in one process must not share it; the pointer is
     // taken here because OpenMP workers would see their own, empty, thread_local copy.)
@@ -118,17 +102,15 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
     Real* pr2 = p_over_rho2.data();
 #pragma omp parallel for schedule(static)
     for (std::ptrdiff_t i = 0; i < n; ++i) pr2[i] = pressure[i] / (rho[i] * rho[i]);
-#define SPHLAB_PR2(j) pr2[j]
-#endif
 
-    SPHLAB_INTERACTION_FOR
+#pragma omp parallel for schedule(static)
     for (std::ptrdiff_t k = 0; k < n; ++k) {
         const std::ptrdiff_t i = cells.stored(k);  // k itself unless SPHLAB_CELL_INDEX_ONLY
         const bool fluid_i = is_fluid(kind[i]);
         const bool force_i = fluid_i || ps.body_id[i] >= 0;
         const Vec<Dim> v_i = vel[i];
         const Real rho_i = rho[i];
-        const Real pr2_i = SPHLAB_PR2(i);
+        const Real pr2_i = pr2[i];
         SymTensor<Dim> sps_i = SymTensor<Dim>::Zero();
         if constexpr (F::viscosity == ViscosityType::laminar_sps) sps_i = sps_read[i];
         Vec<Dim> acc = Vec<Dim>::Zero();
@@ -161,7 +143,7 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
                                                    prm.hydrostatic_density_gradient.dot(dx), dx.dot(grad_w), r2, eta2);
             }
             if (!force_i || wall_from_outflow) return;  // buffers push no body: their motion is kinematic
-            Real s = pressure_term(m_j, pr2_i, SPHLAB_PR2(j));
+            Real s = pressure_term(m_j, pr2_i, pr2[j]);
             if constexpr (F::viscosity == ViscosityType::artificial)
                 s += artificial_viscosity_term(alpha_c_h, m_j, rho_i, rho[j], u_dot_x, r2, eta2);
             acc += s * grad_w;
@@ -206,7 +188,6 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
             sps_write[i] = fluid_i ? sps_stress<Dim>(grad_u, prm.sps_smagorinsky_dx2, prm.sps_blin_dx2, rho_i)
                                    : SymTensor<Dim>::Zero();
     }
-#undef SPHLAB_PR2
     // The stress built from this pass's velocity gradient is read by the next pass (a one-pass
     // lag, as in DualSPHysics): reading and writing one array would race between threads.
     if constexpr (F::viscosity == ViscosityType::laminar_sps) ps.sps_stress.swap(ps.sps_stress_next);

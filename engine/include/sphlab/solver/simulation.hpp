@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sphlab/bodies/motion.hpp"
@@ -97,6 +98,11 @@ public:
     // Re-evaluates pressure from density (after density was edited from Python).
     void refresh_pressure();
 
+    // For tests: runs the scene's interaction pass and its gather form (interaction_half_pairs.hpp)
+    // on copies of the current state and returns, per rate, the largest difference between the two
+    // over the largest magnitude: round-off where the half-pair form is used, 0 where it is not.
+    std::vector<std::pair<std::string, Real>> interaction_forms_difference();
+
     // Checkpoint support: the clock, the integrator counter and every sampler's next sample
     // time (in the order diagnostics, point probes, elevation probes, layer forces). With the
     // particle arrays (set through fields()) this is the whole state a run continues from.
@@ -132,6 +138,7 @@ private:
     TaitEOS eos_;
     InteractionParams<Dim> params_;
     InteractionFn<Dim> interaction_ = nullptr;
+    InteractionFn<Dim> gather_interaction_ = nullptr;  // interaction_forms_difference only
     CellList<Dim> cells_;
     OpenBoundaries<Dim> open_;
     std::vector<std::uint32_t> order_;

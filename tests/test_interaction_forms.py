@@ -1,0 +1,86 @@
+"""The interaction pass's two forms hold the same equations: the half-pair loop (each pair once,
+its terms added to both particles, cells colour by colour) against the gather loop (each particle
+sums over all its neighbours), on the same developed state of every kind of scene the half-pair
+loop covers. Each rate (acceleration, continuity plus diffusion rate, the largest viscous rate,
+and with shifting the concentration gradient and position divergence) must agree to round-off:
+the largest difference over the largest magnitude below 1e-11 (measured: 0 to 5e-13, the largest
+for the near-zero concentration gradient of the Taylor-Green lattice). Scenes
+the half-pair loop does not cover (open boundaries, symmetry plane, SPS) run the gather loop
+itself: there the difference is exactly zero."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from sphlab import geometry
+from sphlab.bench import dambreak_3d_scene, still_water_scene
+from sphlab.engine import build_simulation
+from sphlab.scene import ArtificialViscosity, Body, LaminarViscosity, Physics, SPSViscosity
+from sphlab.scenes import hydrostatic_tank, open_channel, taylor_green
+from sphlab.studies import dambreak
+
+TOLERANCE = 1e-11
+
+
+def _dambreak(**physics):
+    scene = dambreak.build({**dambreak.PRESETS["smoke"], "end_T": 1.0, "snapshots_T": []})
+    if physics:
+        scene.physics = dataclasses.replace(scene.physics, **physics)
+    return scene
+
+
+def _tank_with_body():
+    scene = hydrostatic_tank(dx=0.02, end_time=0.05, sound_coefficient=20.0)
+    block = geometry.box((0.2, 0.14), (0.3, 0.24), 0.02)
+    scene.fluids[0].points = geometry.remove_near(scene.fluids[0].points, block, 0.01)
+    scene.bodies = [Body("block", block, motion=None)]
+    return scene
+
+
+def _sps_taylor_green():
+    scene = taylor_green(20, end_time=0.05)
+    scene.physics = Physics(**{**scene.physics.__dict__, "viscosity": SPSViscosity(0.01, 0.12, 0.0066)})
+    return scene
+
+
+HALF_PAIR_SCENES = {
+    "dambreak_artificial_diffusion": (lambda: _dambreak(), 0.3),
+    "dambreak_inviscid": (lambda: _dambreak(viscosity=None, density_diffusion=None), 0.3),
+    "dambreak_laminar_cubic": (lambda: _dambreak(viscosity=LaminarViscosity(1e-3), kernel="cubic_spline"), 0.3),
+    "dambreak_wall_diffusion": (lambda: _dambreak(wall_density_diffusion=True,
+                                                  viscosity=ArtificialViscosity(0.02)), 0.3),
+    "taylor_green_shifting_periodic": (lambda: taylor_green(30, end_time=0.05), 0.02),
+    "tank_with_body": (_tank_with_body, 0.02),
+    "dambreak_3d": (lambda: dambreak_3d_scene(8, "verlet"), 0.05),
+    "still_water_3d": (lambda: still_water_scene(12, "symplectic"), 0.02),
+}
+GATHER_SCENES = {
+    "open_channel": (lambda: open_channel(dx=0.02, end_time=0.1), 0.02),
+    "sps_taylor_green": (_sps_taylor_green, 0.02),
+}
+
+
+def _difference(make, t: float, threads: int = 2) -> dict[str, float]:
+    sim = build_simulation(make(), threads).simulation
+    sim.advance(t)
+    return sim.interaction_forms_difference()
+
+
+@pytest.mark.parametrize("name", list(HALF_PAIR_SCENES))
+def test_half_pairs_equal_the_gather_loop_to_round_off(name: str) -> None:
+    make, t = HALF_PAIR_SCENES[name]
+    diff = _difference(make, t)
+    assert set(diff) >= {"acceleration", "density_rate", "max_viscous_rate"}
+    bad = {k: v for k, v in diff.items() if not v < TOLERANCE}
+    assert not bad, bad
+    assert any(v > 0 for v in diff.values()), "the two forms sum in different orders: some round-off is expected"
+
+
+@pytest.mark.parametrize("name", list(GATHER_SCENES))
+def test_scenes_the_half_pairs_do_not_cover_run_the_gather_loop(name: str) -> None:
+    make, t = GATHER_SCENES[name]
+    diff = _difference(make, t)
+    assert all(v == 0.0 for v in diff.values()), diff
