@@ -255,41 +255,50 @@ def test_pair_one_ulp_inside_support_across_two_faces() -> None:
 
 
 def check_colouring(points: np.ndarray, lower, upper, periodic, support: float) -> int:
-    """The half stencil's colour classes (what the half-pair interaction pass runs in parallel):
-    every point is listed once, walking the colours visits every pair once, and within one colour
-    no two cells write to the same cell (a cell writes to itself and to its neighbours' cells).
+    """The half stencil's coloured tiles (what the half-pair interaction pass runs in parallel):
+    every point is walked once, walking the colours visits every pair once, and within one colour
+    no two tiles write to the same cell (a point writes to its own cell and its neighbours').
     Returns the number of colours."""
     fn = _engine.half_stencil_colouring_2d if points.shape[1] == 2 else _engine.half_stencil_colouring_3d
     out = fn(np.ascontiguousarray(points), np.asarray(lower, float), np.asarray(upper, float), list(periodic),
              float(support))
-    cell, cell_colour = np.asarray(out["cell"]), np.asarray(out["cell_colour"])
-    assert sorted(np.asarray(out["point"]).tolist()) == list(range(len(points))), "every point listed exactly once"
-    assert len(set(cell.tolist())) == len(cell), "a cell listed twice"
+    assert sorted(np.asarray(out["point"]).tolist()) == list(range(len(points))), "every point walked exactly once"
     half = engine_pairs(points, lower, upper, periodic, support, half=True)  # checked against brute force above
-    assert len(np.asarray(out["pair_colour"])) == len(half), "walking the colours must visit every pair once"
-    pair_colour = np.asarray(out["pair_colour"])
-    source, target = np.asarray(out["pair_source_cell"]), np.asarray(out["pair_target_cell"])
+    colour, tile, cell = (np.asarray(out[k]) for k in ("write_colour", "write_tile", "write_cell"))
+    assert len(colour) == len(half) + len(points), "walking the colours must visit every pair once"
     for q in range(out["colour_count"]):
-        writers: dict[int, set[int]] = {int(c): {int(c)} for c in cell[cell_colour == q]}
-        for s, t in zip(source[pair_colour == q].tolist(), target[pair_colour == q].tolist()):
-            writers.setdefault(t, set()).add(s)
-        shared = {t: w for t, w in writers.items() if len(w) > 1}
-        assert not shared, f"colour {q}: cells written from several cells of the colour, e.g. {list(shared.items())[:3]}"
+        writers: dict[int, set[int]] = {}
+        for t, c in zip(tile[colour == q].tolist(), cell[colour == q].tolist()):
+            writers.setdefault(c, set()).add(t)
+        shared = {c: w for c, w in writers.items() if len(w) > 1}
+        assert not shared, f"colour {q}: cells written from several tiles of the colour, e.g. {list(shared.items())[:3]}"
     return int(out["colour_count"])
 
 
 @pytest.mark.parametrize("dim,periodic", [(d, p) for d in (2, 3) for p in periodic_cases(d)],
                          ids=[f"{d}d-{i}" for d in (2, 3) for i in case_ids(d)])
 def test_half_stencil_colours_write_to_disjoint_cells(dim: int, periodic: tuple[bool, ...]) -> None:
-    """Non-integer cell counts (7, 5 and 6 cells) leave periodic axes whose count the colour period
-    (3 along the faster axes, 2 along the slowest) does not divide: their last cells wrap onto the
-    first and need colours of their own."""
+    """Non-integer cell counts (7, 5 and 6 cells): tiles of 4 cells in 2-D give one tile per axis,
+    of 2 cells in 3-D an odd number of tiles (3, 2, 3), whose last tile on a periodic axis wraps
+    onto the first and needs a colour of its own. The clustered points leave many tiles empty."""
     rng = np.random.default_rng(700 + dim + int("".join(str(int(p)) for p in periodic), 2))
     lower, upper = NONINT[dim]
     pts = np.concatenate([uniform_points(rng, 900 if dim == 2 else 1500, lower, upper),
                           clustered_points(rng, lower, upper, periodic, NONINT_SUPPORT)])
-    colours = check_colouring(pts, lower, upper, periodic, NONINT_SUPPORT)
-    assert colours >= (6 if dim == 2 else 18)
+    check_colouring(pts, lower, upper, periodic, NONINT_SUPPORT)
+
+
+@pytest.mark.parametrize("dim,periodic", [(d, p) for d in (2, 3) for p in periodic_cases(d)],
+                         ids=[f"{d}d-{i}" for d in (2, 3) for i in case_ids(d)])
+def test_half_stencil_colours_with_many_tiles(dim: int, periodic: tuple[bool, ...]) -> None:
+    """A smaller support: 2-D 30 x 23 cells (7 x 5 tiles, the last absorbing the remainder; odd
+    counts on periodic axes), 3-D 14 x 10 x 13 cells (7 x 5 x 6 tiles)."""
+    rng = np.random.default_rng(900 + dim + int("".join(str(int(p)) for p in periodic), 2))
+    lower, upper = NONINT[dim]
+    support = 0.0333 if dim == 2 else 0.0701
+    pts = uniform_points(rng, 3000 if dim == 2 else 6000, lower, upper)
+    colours = check_colouring(pts, lower, upper, periodic, support)
+    assert colours >= 2 ** dim
 
 
 @pytest.mark.parametrize("dim", [2, 3])

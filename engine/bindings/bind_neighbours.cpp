@@ -45,55 +45,55 @@ py::tuple pairs(const py::array_t<Real, py::array::c_style | py::array::forcecas
 }
 
 #if !SPHLAB_CELL_INDEX_ONLY
-// The half stencil's colour classes as a half-pair pass walks them: per listed cell its colour
-// and its points (original indices), and per visited pair the colour and the cells of the point
-// the stencil starts from and of the neighbour, so a test can check that the cells of one colour
-// write to disjoint cells and that every point is listed once.
+// The half stencil's coloured tiles (colour_tiles.hpp) as a half-pair pass walks them: per tile
+// its colour, per point its tile, and per visited pair the colour, the tile the stencil starts
+// from and the cell of the neighbour (and of the point itself), so a test can check that the
+// tiles of one colour write to disjoint cells and that every point is walked once.
 template <int Dim>
 py::dict colouring(const py::array_t<Real, py::array::c_style | py::array::forcecast>& points, const Vec<Dim>& lower,
                    const Vec<Dim>& upper, const std::array<bool, Dim>& periodic, Real support) {
     std::vector<Vec<Dim>> pts = to_points<Dim>(points, "points");
     CellList<Dim> cells;
-    cells.configure(Grid<Dim>::make(lower, upper, periodic, support));
+    const Grid<Dim> grid = Grid<Dim>::make(lower, upper, periodic, support);
+    cells.configure(grid);
     std::vector<std::uint32_t> order;
     cells.sort(pts, order);
     std::vector<Vec<Dim>> sorted(pts.size());
     for (std::size_t k = 0; k < pts.size(); ++k) sorted[k] = pts[order[k]];
-    std::vector<std::int64_t> cell_colour, cell_index, point_cell_slot, point_original, pair_colour, pair_source,
-        pair_target;
-    std::vector<std::int64_t> cell_of_stored(pts.size(), -1);
-    const std::uint32_t* listed = cells.colour_cells_data();
-    for (std::size_t q = 0; q < cells.colour_count(); ++q)
-        for (std::size_t c = cells.colour_begin(q); c < cells.colour_begin(q + 1); ++c)
-            for (std::uint32_t k = cells.cell_begin(listed[c]); k < cells.cell_begin(listed[c] + 1); ++k)
-                cell_of_stored[k] = listed[c];
-    for (std::size_t q = 0; q < cells.colour_count(); ++q)
-        for (std::size_t c = cells.colour_begin(q); c < cells.colour_begin(q + 1); ++c) {
-            const std::uint32_t cell = listed[c];
-            cell_colour.push_back(static_cast<std::int64_t>(q));
-            cell_index.push_back(cell);
-            for (std::uint32_t k = cells.cell_begin(cell); k < cells.cell_begin(cell + 1); ++k) {
-                point_cell_slot.push_back(static_cast<std::int64_t>(cell_index.size() - 1));
+    std::vector<std::int64_t> cell_of_stored(pts.size());
+    for (std::size_t c = 0; c < grid.cell_count(); ++c)
+        for (std::uint32_t k = cells.cell_begin(c); k < cells.cell_begin(c + 1); ++k) cell_of_stored[k] = c;
+    const ColourTiles<Dim>& tiles = cells.tiles();
+    std::vector<std::int64_t> tile_colour, point_original, point_tile, pair_colour, pair_tile, pair_cell;
+    for (std::size_t q = 0; q < tiles.colour_count(); ++q)
+        for (std::size_t t = tiles.colour_begin(q); t < tiles.colour_begin(q + 1); ++t) {
+            const std::uint32_t tile = tiles.tile(t);
+            tile_colour.push_back(static_cast<std::int64_t>(q));
+            const std::int64_t slot = static_cast<std::int64_t>(tile_colour.size() - 1);
+            tiles.for_each_point(tile, [&](std::uint32_t k) {
                 point_original.push_back(order[k]);
+                point_tile.push_back(slot);
+                pair_colour.push_back(static_cast<std::int64_t>(q));  // the point's own sums
+                pair_tile.push_back(slot);
+                pair_cell.push_back(cell_of_stored[k]);
                 cells.for_each_forward_neighbour_of(k, sorted, [&](std::uint32_t j, const Vec<Dim>&, Real) {
                     pair_colour.push_back(static_cast<std::int64_t>(q));
-                    pair_source.push_back(cell);
-                    pair_target.push_back(cell_of_stored[j]);
+                    pair_tile.push_back(slot);
+                    pair_cell.push_back(cell_of_stored[j]);
                 });
-            }
+            });
         }
     auto arr = [](const std::vector<std::int64_t>& v) {
         return copy_reshaped(v, {static_cast<py::ssize_t>(v.size())});
     };
     py::dict out;
-    out["colour_count"] = cells.colour_count();
-    out["cell_colour"] = arr(cell_colour);
-    out["cell"] = arr(cell_index);
-    out["point_cell_slot"] = arr(point_cell_slot);
+    out["colour_count"] = tiles.colour_count();
+    out["tile_colour"] = arr(tile_colour);
     out["point"] = arr(point_original);
-    out["pair_colour"] = arr(pair_colour);
-    out["pair_source_cell"] = arr(pair_source);
-    out["pair_target_cell"] = arr(pair_target);
+    out["point_tile"] = arr(point_tile);
+    out["write_colour"] = arr(pair_colour);
+    out["write_tile"] = arr(pair_tile);
+    out["write_cell"] = arr(pair_cell);
     return out;
 }
 #endif
@@ -112,10 +112,10 @@ void bind_neighbours(py::module_& m) {
 #if !SPHLAB_CELL_INDEX_ONLY
     m.def("half_stencil_colouring_2d", &colouring<2>, py::arg("points"), py::arg("lower"), py::arg("upper"),
           py::arg("periodic"), py::arg("support"),
-          "The colour classes of the half stencil and the cells each colour's pairs write to (for tests).");
+          "The half stencil's coloured tiles and the cells each tile writes to (for tests).");
     m.def("half_stencil_colouring_3d", &colouring<3>, py::arg("points"), py::arg("lower"), py::arg("upper"),
           py::arg("periodic"), py::arg("support"),
-          "The colour classes of the half stencil and the cells each colour's pairs write to (for tests).");
+          "The half stencil's coloured tiles and the cells each tile writes to (for tests).");
 #endif
 }
 

@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "sphlab/core/types.hpp"
+#include "sphlab/neighbours/colour_tiles.hpp"
 
 namespace sphlab {
 
@@ -126,19 +127,12 @@ public:
         sorted_cell_.resize(points.size());
         for (std::size_t c = 0; c + 1 < cell_start_.size(); ++c)
             for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) sorted_cell_[k] = static_cast<std::uint32_t>(c);
-        colour_cells();
+        tiles_.build(grid_.cells, grid_.periodic, cells_per_support, cell_start_);
 #endif
     }
 
-    // Colour classes of the half stencil, rebuilt by sort(): the points of two cells of one colour
-    // reach (through for_each_forward_neighbour_of) disjoint sets of cells, so a pass that adds
-    // each pair's terms to both points may run the cells of one colour in parallel without write
-    // conflicts, colour after colour, and every point receives its terms in the same order on any
-    // number of threads. Only non-empty cells are listed, in increasing cell index.
-    std::size_t colour_count() const { return colour_start_.empty() ? 0 : colour_start_.size() - 1; }
-    // The cells of colour q: colour_cells_data()[colour_begin(q) .. colour_begin(q + 1)).
-    std::size_t colour_begin(std::size_t q) const { return colour_start_[q]; }
-    const std::uint32_t* colour_cells_data() const { return coloured_cells_.data(); }
+    // The half stencil's parallel schedule (colour_tiles.hpp), rebuilt by sort().
+    const ColourTiles<Dim>& tiles() const { return tiles_; }
     // The stored points of a cell: [cell_begin(c), cell_begin(c + 1)).
     std::uint32_t cell_begin(std::size_t cell) const { return cell_start_[cell]; }
 
@@ -191,42 +185,6 @@ public:
     }
 
 private:
-    // The half stencil of a cell reaches R cells on either side along every axis but the slowest,
-    // and R cells ahead along the slowest: cells 2R+1 apart (R+1 along the slowest axis) reach
-    // disjoint cells, so the colour of a cell is its coordinate modulo that period on each axis.
-    // On a periodic axis whose cell count the period does not divide, the last cells (which wrap
-    // onto the first) take colours of their own.
-    void colour_cells() {
-        constexpr int R = cells_per_support;
-        std::array<int, Dim> period{}, regular{}, colours{};
-        std::size_t total = 1;
-        for (int a = 0; a < Dim; ++a) {
-            period[a] = (a == Dim - 1) ? R + 1 : 2 * R + 1;
-            regular[a] = grid_.periodic[a] ? (grid_.cells[a] / period[a]) * period[a] : grid_.cells[a];
-            colours[a] = period[a] + (grid_.cells[a] - regular[a]);
-            total *= static_cast<std::size_t>(colours[a]);
-        }
-        colour_of_cell_.clear();
-        std::array<int, Dim> c{};
-        for (std::size_t cell = 0; cell + 1 < cell_start_.size(); ++cell) {
-            if (cell_start_[cell] != cell_start_[cell + 1]) {
-                std::size_t q = 0;
-                for (int a = Dim - 1; a >= 0; --a) {
-                    const int qa = c[a] < regular[a] ? c[a] % period[a] : period[a] + (c[a] - regular[a]);
-                    q = q * static_cast<std::size_t>(colours[a]) + static_cast<std::size_t>(qa);
-                }
-                colour_of_cell_.push_back({static_cast<std::uint32_t>(q), static_cast<std::uint32_t>(cell)});
-            }
-            for (int a = 0; a < Dim && ++c[a] == grid_.cells[a]; ++a) c[a] = 0;  // next cell, x fastest
-        }
-        colour_start_.assign(total + 1, 0);
-        for (const auto& qc : colour_of_cell_) ++colour_start_[qc[0] + 1];
-        for (std::size_t q = 1; q <= total; ++q) colour_start_[q] += colour_start_[q - 1];
-        coloured_cells_.resize(colour_of_cell_.size());
-        cursor_.assign(colour_start_.begin(), colour_start_.end() - 1);
-        for (const auto& qc : colour_of_cell_) coloured_cells_[cursor_[qc[0]]++] = qc[1];
-    }
-
     // The cell coordinates of the cell the stored point k was sorted into.
     std::array<int, Dim> sorted_coordinates(std::uint32_t k) const {
         std::array<int, Dim> c;
@@ -325,9 +283,7 @@ private:
     Grid<Dim> grid_;
     Real support2_ = 1.0;
     std::vector<std::uint32_t> cell_start_, cursor_, keys_, sorted_cell_;
-    std::vector<std::uint32_t> colour_start_;
-    std::vector<std::uint32_t> coloured_cells_;
-    std::vector<std::array<std::uint32_t, 2>> colour_of_cell_;  // (colour, cell) of the non-empty cells
+    ColourTiles<Dim> tiles_;
 #if SPHLAB_CELL_INDEX_ONLY
     std::vector<std::uint32_t> index_;
 #endif
