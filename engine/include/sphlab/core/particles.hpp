@@ -102,14 +102,18 @@ struct ParticleSet {
 
     // Reorders the persistent arrays so that new index k holds old particle order[k]. Scratch
     // buffers are kept between calls, so a step allocates nothing.
+    // One parallel region for all arrays: at a few thousand particles a step is short enough for
+    // a fork and join per array to show.
     void permute(const std::vector<std::uint32_t>& order) {
         const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(order.size());
+        for_each_persistent_array([&](auto& a) { scratch(a).resize(a.size()); });
+#pragma omp parallel
         for_each_persistent_array([&](auto& a) {
             auto& tmp = scratch(a);
-            tmp.resize(a.size());
-#pragma omp parallel for schedule(static)
+#pragma omp for schedule(static)
             for (std::ptrdiff_t k = 0; k < n; ++k) tmp[k] = a[order[k]];
-            a.swap(tmp);
+#pragma omp single
+            a.swap(tmp);  // (the barrier after it: the next array of this type reuses tmp)
         });
     }
 

@@ -135,6 +135,30 @@ public:
     const ColourTiles<Dim>& tiles() const { return tiles_; }
     // The stored points of a cell: [cell_begin(c), cell_begin(c + 1)).
     std::uint32_t cell_begin(std::size_t cell) const { return cell_start_[cell]; }
+    // The cell the stored point k was sorted into.
+    std::uint32_t cell_of_stored(std::uint32_t k) const { return sorted_cell_[k]; }
+
+    // Whether flags[cell] is set for any cell a search around the stored point k visits (so a
+    // caller can skip points with nothing of interest in reach without scanning their neighbours).
+    bool any_flagged_around(std::uint32_t k, const std::uint8_t* flags) const {
+        const std::array<int, Dim> c = sorted_coordinates(k);
+        constexpr int R = cells_per_support, side = 2 * R + 1;
+        int blocks = 1;
+        for (int a = 0; a < Dim; ++a) blocks *= side;
+        for (int b = 0; b < blocks; ++b) {
+            std::array<int, Dim> m;
+            bool inside = true;
+            for (int a = 0, rest = b; a < Dim; ++a, rest /= side) {
+                m[a] = c[a] + rest % side - R;
+                if (m[a] < 0 || m[a] >= grid_.cells[a]) {
+                    if (!grid_.periodic[a]) inside = false;
+                    m[a] = (m[a] + grid_.cells[a]) % grid_.cells[a];
+                }
+            }
+            if (inside && flags[grid_.linear(m)]) return true;
+        }
+        return false;
+    }
 
     // Whether the caller must store the points in the order of the last sort() (the default).
     static constexpr bool needs_permute = !SPHLAB_CELL_INDEX_ONLY;

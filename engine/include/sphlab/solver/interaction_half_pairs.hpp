@@ -71,8 +71,13 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     constexpr int W = F::shifting ? 2 * Dim + 3 : Dim + 2;
     // (thread_local: see compute_interactions.)
     static thread_local std::vector<Real> p_over_rho2, sums;
+    // Cells holding fluid: a wall or body particle with none in reach has no pair to evaluate
+    // (walls see only fluid), so its neighbour scan is skipped (most of a tank's walls, most steps).
+    static thread_local std::vector<std::uint8_t> fluid_cell;
     p_over_rho2.resize(ps.size());
     sums.resize(ps.size() * W);
+    fluid_cell.assign(cells.grid().cell_count(), 0);
+    std::uint8_t* has_fluid = fluid_cell.data();
     Real* pr2 = p_over_rho2.data();
     Real* sum = sums.data();
     const ColourTiles<Dim>& tiles = cells.tiles();
@@ -83,12 +88,17 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
         for (std::ptrdiff_t i = 0; i < n; ++i) {
             pr2[i] = pressure[i] / (rho[i] * rho[i]);
             std::fill(sum + i * W, sum + (i + 1) * W, 0.0);
+            if (is_fluid(kind[i])) {
+#pragma omp atomic write
+                has_fluid[cells.cell_of_stored(static_cast<std::uint32_t>(i))] = 1;
+            }
         }
         for (std::size_t q = 0; q < tiles.colour_count(); ++q) {
             const std::ptrdiff_t first = tiles.colour_begin(q), last = tiles.colour_begin(q + 1);
 #pragma omp for schedule(dynamic, 1)
             for (std::ptrdiff_t t = first; t < last; ++t) tiles.for_each_point(tiles.tile(t), [&](std::uint32_t i) {
                 const bool fluid_i = is_fluid(kind[i]);
+                if (!fluid_i && !cells.any_flagged_around(i, has_fluid)) return;
                 const bool force_i = fluid_i || body[i] >= 0;
                 const bool diffuse_i = fluid_i || prm.wall_density_diffusion;
                 const Vec<Dim> v_i = vel[i];
