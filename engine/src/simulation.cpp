@@ -76,6 +76,7 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
     }
     ps_.reference_position = ps_.position;
     ps_.with_sps = c.viscosity == ViscosityType::laminar_sps;
+    ps_.with_shifting = c.shifting;
     ps_.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
         require(ps_.kind[i] <= 4, "kind", "particle kind must be fluid, fixed_boundary, moving_boundary, inflow or outflow");

@@ -67,6 +67,10 @@ VARIANTS: dict[str, Variant] = {
     "gather_loop": Variant("i", "every particle gathers from all its neighbours (each pair evaluated twice) instead "
                                 "of the default's half pairs (each pair once, its terms added to both particles, "
                                 "cells run colour by colour)", "-DSPHLAB_HALF_PAIRS=0"),
+    "tile_edge_8": Variant("i", "half-pair tiles of 8 cells per axis (default 4 in 2-D, 2 in 3-D): fewer colour "
+                                "sweeps over shared halo cells, fewer tiles to balance", "-DSPHLAB_TILE_EDGE=8"),
+    "tile_edge_4": Variant("i", "half-pair tiles of 4 cells per axis (the 2-D default; 3-D default 2)",
+                           "-DSPHLAB_TILE_EDGE=4"),
     "inviscid": Variant("f", "scene without artificial viscosity and density diffusion (their compile-time "
                              "specialisation; default build)", inviscid=True),
 }

@@ -30,6 +30,7 @@ struct ParticleSet {
     std::vector<Real> max_viscous_rate;  // max_l h u_kl.x_kl/(r^2+eta^2), for Eq. 2.39 (1/s)
     std::vector<Vec<Dim>> concentration_gradient;  // shifting only (1/m)
     std::vector<Real> position_divergence;        // shifting only: free-surface detector
+    bool with_shifting = false;  // the two above are allocated (shifting scenes only)
     // SPS closure only (empty otherwise): tau*/rho^2 of Eq. 2.47 per particle, evaluated from the
     // velocity gradient of the previous interaction pass (read), and the one being built (written).
     bool with_sps = false;
@@ -48,7 +49,7 @@ struct ParticleSet {
     void for_each_array(Fn&& fn) {
         for_each_persistent_array(fn);
         fn(acceleration); fn(density_rate); fn(max_viscous_rate);
-        fn(concentration_gradient); fn(position_divergence);
+        if (with_shifting) { fn(concentration_gradient); fn(position_divergence); }
         if (with_sps) fn(sps_stress_next);
         fn(position_start); fn(velocity_start); fn(density_start);
     }

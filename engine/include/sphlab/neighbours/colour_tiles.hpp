@@ -12,6 +12,10 @@
 #include <cstdint>
 #include <vector>
 
+#ifndef SPHLAB_TILE_EDGE
+#define SPHLAB_TILE_EDGE 0
+#endif
+
 namespace sphlab {
 
 template <int Dim>
@@ -80,7 +84,9 @@ public:
     }
 
 private:
-    static constexpr int base_edge = Dim == 2 ? 4 : 2;  // tile edge in cells per unit reach
+    // Tile edge in cells per unit reach. Benchmark lever SPHLAB_TILE_EDGE (python -m
+    // sphlab.bench_levers): 0 is the default, 4 in 2-D and 2 in 3-D.
+    static constexpr int base_edge = SPHLAB_TILE_EDGE > 0 ? SPHLAB_TILE_EDGE : (Dim == 2 ? 4 : 2);
 
     // One contiguous range of stored points per row of cells along x (rows with none skipped).
     void add_rows(const std::array<int, Dim>& cells, const std::vector<std::uint32_t>& cell_start,
