@@ -119,14 +119,17 @@ public:
         for (std::size_t c = 1; c < cell_start_.size(); ++c) cell_start_[c] += cell_start_[c - 1];
         cursor_.assign(cell_start_.begin(), cell_start_.end() - 1);
         order.resize(points.size());
-        for (std::ptrdiff_t i = 0; i < n; ++i) order[cursor_[keys_[i]]++] = static_cast<std::uint32_t>(i);
 #if SPHLAB_CELL_INDEX_ONLY
+        for (std::ptrdiff_t i = 0; i < n; ++i) order[cursor_[keys_[i]]++] = static_cast<std::uint32_t>(i);
         index_ = order;
         sorted_cell_.swap(keys_);  // the cell of each stored point, by storage index
 #else
         sorted_cell_.resize(points.size());
-        for (std::size_t c = 0; c + 1 < cell_start_.size(); ++c)
-            for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) sorted_cell_[k] = static_cast<std::uint32_t>(c);
+        for (std::ptrdiff_t i = 0; i < n; ++i) {
+            const std::uint32_t slot = cursor_[keys_[i]]++;
+            order[slot] = static_cast<std::uint32_t>(i);
+            sorted_cell_[slot] = keys_[i];  // the cell of each point as it will be stored
+        }
         tiles_.build(grid_.cells, grid_.periodic, cells_per_support, cell_start_);
 #endif
     }

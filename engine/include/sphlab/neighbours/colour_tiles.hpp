@@ -74,7 +74,6 @@ public:
     // The tiles of colour q are tile(colour_begin(q)) .. tile(colour_begin(q + 1) - 1).
     std::size_t colour_begin(std::size_t q) const { return colour_start_[q]; }
     std::uint32_t tile(std::size_t k) const { return order_[k]; }
-    std::uint32_t colour_of(std::uint32_t tile) const { return tile_colour_[tile]; }
 
     // Calls f(k) for the stored points k of a tile, in storage order.
     template <class F>
