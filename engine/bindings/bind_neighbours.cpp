@@ -54,15 +54,11 @@ py::dict colouring(const py::array_t<Real, py::array::c_style | py::array::force
                    const Vec<Dim>& upper, const std::array<bool, Dim>& periodic, Real support) {
     std::vector<Vec<Dim>> pts = to_points<Dim>(points, "points");
     CellList<Dim> cells;
-    const Grid<Dim> grid = Grid<Dim>::make(lower, upper, periodic, support);
-    cells.configure(grid);
+    cells.configure(Grid<Dim>::make(lower, upper, periodic, support));
     std::vector<std::uint32_t> order;
     cells.sort(pts, order);
     std::vector<Vec<Dim>> sorted(pts.size());
     for (std::size_t k = 0; k < pts.size(); ++k) sorted[k] = pts[order[k]];
-    std::vector<std::int64_t> cell_of_stored(pts.size());
-    for (std::size_t c = 0; c < grid.cell_count(); ++c)
-        for (std::uint32_t k = cells.cell_begin(c); k < cells.cell_begin(c + 1); ++k) cell_of_stored[k] = c;
     const ColourTiles<Dim>& tiles = cells.tiles();
     std::vector<std::int64_t> tile_colour, point_original, point_tile, pair_colour, pair_tile, pair_cell;
     for (std::size_t q = 0; q < tiles.colour_count(); ++q)
@@ -75,11 +71,11 @@ py::dict colouring(const py::array_t<Real, py::array::c_style | py::array::force
                 point_tile.push_back(slot);
                 pair_colour.push_back(static_cast<std::int64_t>(q));  // the point's own sums
                 pair_tile.push_back(slot);
-                pair_cell.push_back(cell_of_stored[k]);
+                pair_cell.push_back(cells.cell_of_stored(k));
                 cells.for_each_forward_neighbour_of(k, sorted, [&](std::uint32_t j, const Vec<Dim>&, Real) {
                     pair_colour.push_back(static_cast<std::int64_t>(q));
                     pair_tile.push_back(slot);
-                    pair_cell.push_back(cell_of_stored[j]);
+                    pair_cell.push_back(cells.cell_of_stored(j));
                 });
             });
         }

@@ -13,6 +13,7 @@
 #include "sphlab/core/particles.hpp"
 #include "sphlab/equations/continuity.hpp"
 #include "sphlab/equations/momentum.hpp"
+#include "sphlab/equations/shifting.hpp"
 #include "sphlab/equations/sps.hpp"
 #include "sphlab/neighbours/cell_list.hpp"
 #include "sphlab/solver/features.hpp"
@@ -66,6 +67,21 @@ struct InteractionParams {
     std::vector<WallCut<Dim>> wall_cuts;  // one per outlet
 };
 
+// The per-pass constants of the pair terms, shared by both forms of the loop.
+struct PairConstants {
+    Real eta2;           // (0.1 h)^2, Eq. 2.36
+    Real two_delta_h_c;  // 2 delta h c_s, Eq. 2.37
+    Real alpha_c_h;      // alpha c_s h, Eq. 2.36
+    Real four_nu;        // 4 nu, Eq. 2.46
+    Real inv_w_dx;       // 1 / W(dx), the shifting's anti-clumping weight
+};
+
+template <int Dim, class Kernel>
+PairConstants pair_constants(const InteractionParams<Dim>& prm, const Kernel& kernel) {
+    return {prm.eta2, 2.0 * prm.delta * prm.h * prm.sound_speed, prm.alpha * prm.sound_speed * prm.h, 4.0 * prm.nu,
+            1.0 / kernel.value(prm.particle_spacing)};
+}
+
 template <int Dim>
 using InteractionFn = void (*)(ParticleSet<Dim>&, const CellList<Dim>&, const InteractionParams<Dim>&);
 
@@ -77,11 +93,7 @@ template <int Dim, class Kernel, class F>
 void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, const InteractionParams<Dim>& prm) {
     const Kernel kernel(prm.h);
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps.size());
-    const Real eta2 = prm.eta2;
-    const Real two_delta_h_c = 2.0 * prm.delta * prm.h * prm.sound_speed;
-    const Real alpha_c_h = prm.alpha * prm.sound_speed * prm.h;
-    const Real four_nu = 4.0 * prm.nu;
-    const Real inv_w_dx = 1.0 / kernel.value(prm.particle_spacing);
+    const PairConstants pc = pair_constants(prm, kernel);
 
     const auto& pos = ps.position;
     const auto& vel = ps.velocity;
@@ -136,28 +148,27 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
             const Real m_j = mass[j];
             const Real u_dot_x = u_ij.dot(dx);
             drho += continuity_rate<Dim>(m_j, u_ij, grad_w);
-            visc_rate = std::max(visc_rate, u_dot_x / (r2 + eta2));
+            visc_rate = std::max(visc_rate, u_dot_x / (r2 + pc.eta2));
             if constexpr (F::density_diffusion) {
                 if (diffuse_i && (fluid_j || wall_from_outflow))
-                    drho_diffusion += density_diffusion_rate(two_delta_h_c, m_j, rho_i, rho[j],
-                                                   prm.hydrostatic_density_gradient.dot(dx), dx.dot(grad_w), r2, eta2);
+                    drho_diffusion += density_diffusion_rate(pc.two_delta_h_c, m_j, rho_i, rho[j],
+                                                   prm.hydrostatic_density_gradient.dot(dx), dx.dot(grad_w), r2, pc.eta2);
             }
             if (!force_i || wall_from_outflow) return;  // buffers push no body: their motion is kinematic
             Real s = pressure_term(m_j, pr2_i, pr2[j]);
             if constexpr (F::viscosity == ViscosityType::artificial)
-                s += artificial_viscosity_term(alpha_c_h, m_j, rho_i, rho[j], u_dot_x, r2, eta2);
+                s += artificial_viscosity_term(pc.alpha_c_h, m_j, rho_i, rho[j], u_dot_x, r2, pc.eta2);
             acc += s * grad_w;
             if constexpr (F::viscosity == ViscosityType::laminar || F::viscosity == ViscosityType::laminar_sps)
-                acc += laminar_viscosity_term(four_nu, m_j, rho_i, rho[j], dx.dot(grad_w), r2, eta2) * u_ij;
+                acc += laminar_viscosity_term(pc.four_nu, m_j, rho_i, rho[j], dx.dot(grad_w), r2, pc.eta2) * u_ij;
             if constexpr (F::viscosity == ViscosityType::laminar_sps) {
                 acc += sps_term<Dim>(m_j, sps_i, sps_read[j], grad_w);
                 if (fluid_i) grad_u += velocity_gradient_term<Dim>(m_j / rho[j], u_ij, grad_w);
             }
             if constexpr (F::shifting) {
                 const Real volume_j = m_j / rho[j];
-                const Real w_ratio = kernel.value(std::sqrt(r2)) * inv_w_dx;
-                const Real w2 = w_ratio * w_ratio;
-                grad_c += (volume_j * (1.0 + prm.shifting_anticlump * w2 * w2)) * grad_w;
+                const Real weight = anticlump_weight(kernel.value(std::sqrt(r2)) * pc.inv_w_dx, prm.shifting_anticlump);
+                grad_c += (volume_j * weight) * grad_w;
                 divergence -= volume_j * dx.dot(grad_w);
             }
         };

@@ -52,11 +52,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     }
     const Kernel kernel(prm.h);
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps.size());
-    const Real eta2 = prm.eta2;
-    const Real two_delta_h_c = 2.0 * prm.delta * prm.h * prm.sound_speed;
-    const Real alpha_c_h = prm.alpha * prm.sound_speed * prm.h;
-    const Real four_nu = 4.0 * prm.nu;
-    const Real inv_w_dx = 1.0 / kernel.value(prm.particle_spacing);
+    const PairConstants pc = pair_constants(prm, kernel);
     const auto& pos = ps.position;
     const Vec<Dim>* vel = ps.velocity.data();
     const Real* rho = ps.density.data();
@@ -119,29 +115,29 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                     const Real u_dot_g = u_ij.dot(grad_w);
                     drho_i += m_j * u_dot_g;
                     sum_j[DRHO] += m_i * u_dot_g;
-                    const Real rate = u_dot_x / (r2 + eta2);
+                    const Real rate = u_dot_x / (r2 + pc.eta2);
                     visc_i = std::max(visc_i, rate);
                     sum_j[VISC] = std::max(sum_j[VISC], rate);
                     if constexpr (F::density_diffusion) {  // Eq. 2.37; x_ji . grad_j W_ji = x_ij . grad_i W_ij
                         const Real x_dot_g = dx.dot(grad_w), hyd = prm.hydrostatic_density_gradient.dot(dx);
                         if (diffuse_i && fluid_j)
-                            drho_i += density_diffusion_rate(two_delta_h_c, m_j, rho_i, rho_j, hyd, x_dot_g, r2, eta2);
+                            drho_i += density_diffusion_rate(pc.two_delta_h_c, m_j, rho_i, rho_j, hyd, x_dot_g, r2, pc.eta2);
                         if (fluid_i && (fluid_j || prm.wall_density_diffusion))
-                            sum_j[DRHO] += density_diffusion_rate(two_delta_h_c, m_i, rho_j, rho_i, -hyd, x_dot_g, r2, eta2);
+                            sum_j[DRHO] += density_diffusion_rate(pc.two_delta_h_c, m_i, rho_j, rho_i, -hyd, x_dot_g, r2, pc.eta2);
                     }
                     // Eq. 2.26 and 2.36 per unit neighbour mass: symmetric in i and j.
                     Real s = pressure_term(1.0, pr2_i, pr2[j]);
                     if constexpr (F::viscosity == ViscosityType::artificial)
-                        s += artificial_viscosity_term(alpha_c_h, 1.0, rho_i, rho_j, u_dot_x, r2, eta2);
+                        s += artificial_viscosity_term(pc.alpha_c_h, 1.0, rho_i, rho_j, u_dot_x, r2, pc.eta2);
                     Vec<Dim> f = s * grad_w;
                     if constexpr (F::viscosity == ViscosityType::laminar)  // Eq. 2.46, symmetric likewise
-                        f += laminar_viscosity_term(four_nu, 1.0, rho_i, rho_j, dx.dot(grad_w), r2, eta2) * u_ij;
+                        f += laminar_viscosity_term(pc.four_nu, 1.0, rho_i, rho_j, dx.dot(grad_w), r2, pc.eta2) * u_ij;
                     if (force_i) acc_i += m_j * f;
                     if (fluid_j || body[j] >= 0)
                         for (int d = 0; d < Dim; ++d) sum_j[ACC + d] -= m_i * f[d];
                     if constexpr (F::shifting) {  // Skillen et al. (2013), Sun et al. (2017): see interaction.hpp
-                        const Real w_ratio = kernel.value(std::sqrt(r2)) * inv_w_dx;
-                        const Real w2 = w_ratio * w_ratio, clump = 1.0 + prm.shifting_anticlump * w2 * w2;
+                        const Real clump = anticlump_weight(kernel.value(std::sqrt(r2)) * pc.inv_w_dx,
+                                                            prm.shifting_anticlump);
                         const Real x_dot_g = dx.dot(grad_w);
                         if (fluid_i) {
                             grad_c_i += (m_j / rho_j * clump) * grad_w;
