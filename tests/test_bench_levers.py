@@ -31,3 +31,14 @@ def test_markdown_table_from_synthetic_report(tmp_path):
     assert "bitwise identical" in next(r for r in rows if "cells_per_support_2" in r)
     assert "differ (roundoff)" in next(r for r in rows if "fast_math" in r)
     assert "## Not tried" in md and "single-precision" in md
+
+
+def test_interleaved_scene_variants_cover_the_same_steps():
+    """Scene variants advanced side by side: the same steps, the reference's ratio 1, and sorting
+    every step (neighbour_skin = 0) sorts at least once a step while the default sorts less."""
+    from sphlab import bench_interleaved as bi
+
+    rows = bi.compare(["default", "sort_every_step"], "dambreak_2d", 1e3, 1, steps=60, chunk_steps=30)
+    default, every = rows
+    assert default["ratio"] == 1.0 and default["steps"] == every["steps"] >= 50
+    assert every["sorts"] >= every["steps"] > default["sorts"]

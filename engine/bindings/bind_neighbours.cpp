@@ -1,4 +1,6 @@
 // The standalone neighbour search, exposed so it can be tested against brute force.
+#include <optional>
+
 #include "common.hpp"
 #include "sphlab/neighbours/cell_list.hpp"
 
@@ -6,12 +8,18 @@ namespace sphlab::bindings {
 
 namespace {
 
+using PointArray = py::array_t<Real, py::array::c_style | py::array::forcecast>;
+
+// moved: the points' positions at search time (default: as sorted), for cells with a skin.
 template <int Dim>
-py::tuple pairs(const py::array_t<Real, py::array::c_style | py::array::forcecast>& points, const Vec<Dim>& lower,
-                const Vec<Dim>& upper, const std::array<bool, Dim>& periodic, Real support, bool half) {
+py::tuple pairs(const PointArray& points, const Vec<Dim>& lower, const Vec<Dim>& upper,
+                const std::array<bool, Dim>& periodic, Real support, bool half, Real skin,
+                const std::optional<PointArray>& moved, bool from_stored_cell) {
     std::vector<Vec<Dim>> pts = to_points<Dim>(points, "points");
+    std::vector<Vec<Dim>> now = moved ? to_points<Dim>(*moved, "moved") : pts;
+    if (now.size() != pts.size()) throw std::invalid_argument("moved: must have as many points as points");
     CellList<Dim> cells;
-    cells.configure(Grid<Dim>::make(lower, upper, periodic, support));
+    cells.configure(Grid<Dim>::make(lower, upper, periodic, support, skin));
     std::vector<std::uint32_t> order;
     cells.sort(pts, order);
     // The points as the cell list expects them stored, and the original index of each.
@@ -19,7 +27,7 @@ py::tuple pairs(const py::array_t<Real, py::array::c_style | py::array::forcecas
     std::vector<std::uint32_t> original(pts.size());
     for (std::size_t k = 0; k < pts.size(); ++k) {
         original[k] = CellList<Dim>::needs_permute ? order[k] : static_cast<std::uint32_t>(k);
-        sorted[k] = pts[original[k]];
+        sorted[k] = now[original[k]];
     }
     std::vector<std::int64_t> first, second;
     for (std::size_t k = 0; k < sorted.size(); ++k) {
@@ -35,13 +43,21 @@ py::tuple pairs(const py::array_t<Real, py::array::c_style | py::array::forcecas
             continue;
 #endif
         }
-        cells.for_each_neighbour(sorted[k], sorted, [&](std::uint32_t j, const Vec<Dim>&, Real) {
+        auto add = [&](std::uint32_t j, const Vec<Dim>&, Real) {
             const std::int64_t a = original[k], b = original[j];
             if (a < b) { first.push_back(a); second.push_back(b); }
-        });
+        };
+        if (from_stored_cell) cells.for_each_neighbour_of(static_cast<std::uint32_t>(k), sorted, add);
+        else cells.for_each_neighbour(sorted[k], sorted, add);
     }
     return py::make_tuple(copy_reshaped(first, {static_cast<py::ssize_t>(first.size())}),
                           copy_reshaped(second, {static_cast<py::ssize_t>(second.size())}));
+}
+
+template <int Dim>
+Real grid_skin(const Vec<Dim>& lower, const Vec<Dim>& upper, const std::array<bool, Dim>& periodic, Real support,
+               Real skin) {
+    return Grid<Dim>::make(lower, upper, periodic, support, skin).skin();
 }
 
 #if !SPHLAB_CELL_INDEX_ONLY
@@ -97,14 +113,23 @@ py::dict colouring(const py::array_t<Real, py::array::c_style | py::array::force
 }  // namespace
 
 void bind_neighbours(py::module_& m) {
+    const char* pairs_doc =
+        "All pairs (i < j) closer than support, by the cell-linked list (minimum image); half=True uses the half "
+        "stencil, which must report each pair exactly once. skin: cells of support + skin; moved: the positions "
+        "searched (default: points), while the cells are those points were sorted into; from_stored_cell: the "
+        "full search around the cell each point was sorted into (as the gather loop), not around its position.";
     m.def("neighbour_pairs_2d", &pairs<2>, py::arg("points"), py::arg("lower"), py::arg("upper"), py::arg("periodic"),
-          py::arg("support"), py::arg("half") = false,
-          "All pairs (i < j) closer than support, by the cell-linked list (minimum image); half=True "
-          "uses the half stencil, which must report each pair exactly once.");
+          py::arg("support"), py::arg("half") = false, py::arg("skin") = 0.0, py::arg("moved") = py::none(),
+          py::arg("from_stored_cell") = false, pairs_doc);
     m.def("neighbour_pairs_3d", &pairs<3>, py::arg("points"), py::arg("lower"), py::arg("upper"), py::arg("periodic"),
-          py::arg("support"), py::arg("half") = false,
-          "All pairs (i < j) closer than support, by the cell-linked list (minimum image); half=True "
-          "uses the half stencil, which must report each pair exactly once.");
+          py::arg("support"), py::arg("half") = false, py::arg("skin") = 0.0, py::arg("moved") = py::none(),
+          py::arg("from_stored_cell") = false, pairs_doc);
+    const char* skin_doc = "The skin the cells of Grid::make(..., support, skin) give (how far a search reaches "
+                           "beyond the support; a point may move half of it before the next sort).";
+    m.def("neighbour_grid_skin_2d", &grid_skin<2>, py::arg("lower"), py::arg("upper"), py::arg("periodic"),
+          py::arg("support"), py::arg("skin"), skin_doc);
+    m.def("neighbour_grid_skin_3d", &grid_skin<3>, py::arg("lower"), py::arg("upper"), py::arg("periodic"),
+          py::arg("support"), py::arg("skin"), skin_doc);
 #if !SPHLAB_CELL_INDEX_ONLY
     m.def("half_stencil_colouring_2d", &colouring<2>, py::arg("points"), py::arg("lower"), py::arg("upper"),
           py::arg("periodic"), py::arg("support"),

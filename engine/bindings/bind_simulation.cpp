@@ -43,6 +43,7 @@ void bind_simulation_dim(py::module_& m, const std::string& suffix) {
              "Advance to time t_end (seconds); raises sphlab.errors.BlowUpError if the state becomes unphysical.")
         .def_property_readonly("time", &S::time)
         .def_property_readonly("step", &S::step_count)
+        .def_property_readonly("sort_count", &S::sort_count, "sorts by cell since construction (mid-step ones included)")
         .def_property_readonly("last_dt", &S::last_dt)
         .def("refresh_pressure", &S::refresh_pressure)
         .def("interaction_forms_difference", [](S& s) {

@@ -50,6 +50,8 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
     require(c.dt_min > 0.0 && c.dt_max > c.dt_min, "dt_min", "must be positive and below dt_max");
     require(c.verlet_correction_interval >= 1, "verlet_correction_interval", "must be >= 1");
     require(c.max_density_deviation > 0.0, "max_density_deviation", "must be positive");
+    require(c.neighbour_skin >= 0.0 && c.neighbour_skin <= 1.0, "neighbour_skin",
+            "must lie in [0, 1] (a fraction of the kernel support; 0 sorts every step)");
     require(c.viscosity != ViscosityType::laminar || c.kinematic_viscosity > 0.0, "kinematic_viscosity",
             "must be positive for laminar viscosity");
     require(c.artificial_alpha >= 0.0 && c.delta >= 0.0, "artificial_alpha/delta", "must be non-negative");
@@ -116,7 +118,8 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
     params_.gravity = c.gravity;
     interaction_ = select_interaction<Dim>({c.kernel, c.viscosity, c.density_diffusion, c.shifting});
     gather_interaction_ = select_gather_interaction<Dim>({c.kernel, c.viscosity, c.density_diffusion, c.shifting});
-    cells_.configure(Grid<Dim>::make(c.domain_lower, c.domain_upper, c.periodic, 2.0 * c.smoothing_length));
+    const Real support = 2.0 * c.smoothing_length;
+    cells_.configure(Grid<Dim>::make(c.domain_lower, c.domain_upper, c.periodic, support, c.neighbour_skin * support));
 
     move_bodies(0.0);
     refresh_pressure();
@@ -189,6 +192,9 @@ void Simulation<Dim>::add_layer_force(LayerForceGroup<Dim> group) {
 template <int Dim>
 void Simulation<Dim>::add_open_boundary(const OpenBoundaryZone<Dim>& zone) {
     require(step_ == 0, "open boundary", "must be added before the first step");
+    require(config_.neighbour_skin == 0.0, "neighbour_skin",
+            "must be 0 with open boundaries (their buffers create and delete particles every step, so the "
+            "particles are sorted every step)");
     const Real support = 2.0 * config_.smoothing_length;
     open_.add(zone, support, config_.domain_lower, config_.domain_upper, ps_);
     if (zone.type == OpenBoundaryType::outlet) {
@@ -244,11 +250,15 @@ template <int Dim>
 void Simulation<Dim>::advance(Real t_end) {
     require(std::isfinite(t_end) && t_end >= time_, "t_end", "must be finite and not before the current time");
     if (config_.threads > 0) omp_set_num_threads(config_.threads);
+    // Scenes that sort only when due start every call from a fresh sort, so a run resumed here
+    // (restore_clock sorts) takes the path an uninterrupted one does, and positions set from
+    // Python are sorted in. (The others sort at the start of every step.)
+    if (!sorts_every_step()) sort_particles();
     sample(false);
     const Real tolerance = 1e-12 * std::max<Real>(1.0, std::abs(t_end));
     while (time_ < t_end - tolerance) {
         update_open_boundaries();  // the particle count may change here, before the sort
-        sort_particles();
+        if (sort_due()) sort_particles();
         extrapolate_buffers();
         interact();
         limit_ = compute_time_step(ps_, params_.h, params_.sound_speed, config_.courant, params_.nu);
@@ -274,8 +284,10 @@ void Simulation<Dim>::advance(Real t_end) {
         if (config_.integrator == IntegratorType::symplectic) symplectic_step(dt);
         else verlet_step(dt);
         reflect_at_symmetry_plane();
+        Real moved = 0.0;
         const Failure f = check_state<Dim>(ps_, config_.reference_density, config_.max_density_deviation,
-                                      config_.domain_lower, config_.domain_upper, config_.periodic);
+                                           config_.domain_lower, config_.domain_upper, config_.periodic, &moved);
+        moved_since_sort_ += moved;
         timings.integration += (omp_get_wtime() - t0) - (timings.interaction + timings.sort + timings.open_boundaries - nested0);
         if (f.failed) {
             restore_start_state();
@@ -325,7 +337,22 @@ void Simulation<Dim>::sort_particles() {
     wrap_periodic();
     cells_.sort(ps_.position, order_);
     if constexpr (CellList<Dim>::needs_permute) ps_.permute(order_);
+    moved_since_sort_ = 0.0;
+    ++sorts_;
     timings.sort += omp_get_wtime() - t0;
+}
+
+// While no particle may have moved half the skin since the last sort (the sum of the steps'
+// largest moves bounds that), the cell list still finds every pair within the support (Grid::skin).
+// Scenes with open boundaries, or neighbour_skin = 0, sort every step (cells of the support).
+template <int Dim>
+bool Simulation<Dim>::sort_due() const {
+    return sorts_every_step() || !(moved_since_sort_ < 0.5 * cells_.skin());
+}
+
+template <int Dim>
+bool Simulation<Dim>::sorts_every_step() const {
+    return !open_.empty() || config_.neighbour_skin == 0.0 || !(cells_.skin() > 0.0);
 }
 
 template <int Dim>
@@ -399,6 +426,20 @@ void Simulation<Dim>::symplectic_step(Real dt) {
         finish_update(i);
     }
     move_bodies(time_ + half);
+    if (!sorts_every_step()) {
+        // The corrector's pass sees the predicted positions: sort again first if they may have
+        // left the skin (without the periodic wrap, which would split a particle from its start
+        // state; the cell list takes positions just outside a periodic face).
+        const Real moved = max_step_displacement(ps_);
+        if (!(moved_since_sort_ + moved < 0.5 * cells_.skin())) {
+            const double t0 = omp_get_wtime();
+            cells_.sort(ps_.position, order_);
+            if constexpr (CellList<Dim>::needs_permute) ps_.permute(order_, true);
+            moved_since_sort_ = moved;  // |x_end - x_mid| <= |x_end - x_start| + |x_mid - x_start|
+            ++sorts_;
+            timings.sort += omp_get_wtime() - t0;
+        }
+    }
     interact();
     record_body_forces(time_ + half);
 #pragma omp parallel for schedule(static)

@@ -23,6 +23,7 @@ interaction loop. Writes ``DIR/bench/levers.{json,md}``. A benchmark, not a test
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import json
 import os
@@ -47,12 +48,13 @@ class Variant:
     changed: str      # what differs from the default
     flags: str = ""   # SPHLAB_EXTRA_FLAGS of its build ("" = the release engine)
     inviscid: bool = False  # scene variant: no viscosity, no density diffusion (default build)
+    physics: tuple[tuple[str, Any], ...] = ()  # scene variant: Physics fields replaced (default build)
 
 
 VARIANTS: dict[str, Variant] = {
     "default": Variant("-", "release engine: -O3, portable x86-64, half-pair loop over coloured cells (gather "
                             "loop for open boundaries, symmetry planes, SPS), P/rho^2 pre-pass, particles "
-                            "permuted into cell order every step"),
+                            "permuted into cell order when a particle may have moved half the cells' skin"),
     "march_native": Variant("a", "-march=native (AVX-512 on this CPU) instead of portable x86-64", "-march=native"),
     "fast_math": Variant("b", "-ffast-math", "-ffast-math"),
     "cell_index_only": Variant("d", "particles stay in storage order, the cell list holds their indices (one "
@@ -69,8 +71,18 @@ VARIANTS: dict[str, Variant] = {
                                 "cells run colour by colour)", "-DSPHLAB_HALF_PAIRS=0"),
     "tile_edge_8": Variant("i", "half-pair tiles of 8 cells per axis (default 4 in 2-D, 2 in 3-D): fewer colour "
                                 "sweeps over shared halo cells, fewer tiles to balance", "-DSPHLAB_TILE_EDGE=8"),
+    "tile_edge_2": Variant("i", "half-pair tiles of 2 cells per axis (the smallest the colouring allows): more tiles "
+                                "per colour to balance on small scenes", "-DSPHLAB_TILE_EDGE=2"),
     "tile_edge_4": Variant("i", "half-pair tiles of 4 cells per axis (the 2-D default; 3-D default 2)",
                            "-DSPHLAB_TILE_EDGE=4"),
+    "sort_every_step": Variant("d", "particles sorted by cell every step, cells of the support (default: cells longer by "
+                                    "a skin, Physics.neighbour_skin = 0.1 of the support in 2-D, 0.05 in 3-D, sorted "
+                                    "again once a particle may have moved half the skin)",
+                               physics=(("neighbour_skin", 0.0),)),
+    "neighbour_skin_5": Variant("d", "cell skin 5 % of the support (the 3-D default)", physics=(("neighbour_skin", 0.05),)),
+    "neighbour_skin_10": Variant("d", "cell skin 10 % of the support (the 2-D default)",
+                                 physics=(("neighbour_skin", 0.1),)),
+    "neighbour_skin_20": Variant("d", "cell skin 20 % of the support", physics=(("neighbour_skin", 0.2),)),
     "inviscid": Variant("f", "scene without artificial viscosity and density diffusion (their compile-time "
                              "specialisation; default build)", inviscid=True),
 }
@@ -158,21 +170,31 @@ def _digest(arrays: Sequence[Any]) -> str:
     return h.hexdigest()[:16]
 
 
-def accuracy_numbers(state_file: str | None = None) -> dict[str, Any]:
+def with_physics(scene: Any, physics: dict[str, Any]) -> Any:
+    """``scene`` with the Physics fields in ``physics`` replaced (a scene variant)."""
+    if physics:
+        scene.physics = dataclasses.replace(scene.physics, **physics)
+    return scene
+
+
+def accuracy_numbers(state_file: str | None = None, physics: dict[str, Any] | None = None) -> dict[str, Any]:
     """Dam-break smoke run (impact time, digest) and Taylor-Green nx = 50 to t = 0.5 (error, digest);
-    the final states go to ``state_file`` (npz) for the comparison with the default build."""
+    the final states go to ``state_file`` (npz) for the comparison with the default build. ``physics``:
+    the Physics fields a scene variant replaces."""
     import numpy as np
 
     from sphlab import scenes
     from sphlab.run import run
     from sphlab.studies import dambreak
 
-    scene = dambreak.build({**dambreak.PRESETS["smoke"], "snapshots_T": [dambreak.PRESETS["smoke"]["end_T"]]})
+    physics = physics or {}
+    scene = with_physics(dambreak.build({**dambreak.PRESETS["smoke"], "snapshots_T": [dambreak.PRESETS["smoke"]["end_T"]]}),
+                         physics)
     raw = run(scene, threads=2, progress=False)
     derived = dambreak.analyse(raw)
     db = [raw[k].values for k in ("position", "velocity", "density", "floor_kernel_sum", "right_wall_pressure",
                                   "kinetic_energy")]
-    tg = run(scenes.taylor_green(50), threads=2, progress=False)
+    tg = run(with_physics(scenes.taylor_green(50), physics), threads=2, progress=False)
     t = float(tg["snapshot_time"][-1])
     vmax = float(np.abs(tg["velocity"].isel(snapshot_time=-1)).max())
     if state_file:
@@ -196,12 +218,13 @@ def worker(spec: dict[str, Any]) -> None:
 
     out: dict[str, Any] = {"compiler_flags": str(eng.compiler_flags), "extension": spec["extension"]}
     if spec["mode"] == "accuracy":
-        out.update(accuracy_numbers(spec.get("state_file")))
+        out.update(accuracy_numbers(spec.get("state_file"), spec.get("physics")))
     else:
         if spec.get("dim", 2) == 3:
             scene = bench.dambreak_3d_scene(spec["resolution"], "verlet")
         else:
             scene = bench.dambreak_scene(spec["resolution"], "verlet", spec["inviscid"])
+        scene = with_physics(scene, spec.get("physics", {}))
         out["timings"] = []
         for t in spec["threads"]:
             idle = wait_idle(t - 0.3, spec["wait"])
@@ -391,12 +414,15 @@ def accuracy_checks(names: Sequence[str], ext: dict[str, str], scratch: Path) ->
         if VARIANTS[n].inviscid:
             continue
         build = "default" if VARIANTS[n].flags == "" else n
-        cache, stamp = scratch / build / "accuracy.json", f"{ACCURACY_VERSION}:{(scratch / build / 'stamp').read_text()}"
-        state = scratch / build / "state.npz"
+        checked = n if VARIANTS[n].physics else build  # a scene variant has its own results
+        (scratch / checked).mkdir(parents=True, exist_ok=True)
+        cache = scratch / checked / "accuracy.json"
+        stamp = f"{ACCURACY_VERSION}:{(scratch / build / 'stamp').read_text()}:{VARIANTS[n].physics}"
+        state = scratch / checked / "state.npz"
         cached = json.loads(cache.read_text()) if cache.exists() else {}
         if cached.get("stamp") != stamp or not state.exists():
             cached = {"stamp": stamp, **call_worker({"mode": "accuracy", "variant": n, "extension": ext[n],
-                                                     "state_file": str(state)})}
+                                                     "state_file": str(state), "physics": dict(VARIANTS[n].physics)})}
             cache.write_text(json.dumps(cached))
         out[n] = {**cached, "state_file": str(state)}
         print(f"  results check {n}: impact T {cached['dambreak_impact_T']:.5f}, TG error "
@@ -492,7 +518,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         order = names[rep % len(names):] + names[:rep % len(names)]  # rotate who goes first
         for n in order:
             spec = {"mode": "timing", "variant": n, "extension": ext[n], "resolution": r, "inviscid":
-                    VARIANTS[n].inviscid, "dim": args.dim, "threads": threads, "steps": args.steps, "warmup": warmup,
+                    VARIANTS[n].inviscid, "physics": dict(VARIANTS[n].physics), "dim": args.dim, "threads": threads, "steps": args.steps, "warmup": warmup,
                     "wait": args.wait_idle}
             res = call_worker(spec)
             runs[n] += res["timings"]

@@ -237,6 +237,11 @@ class SoundSpeed:
         return self.coefficient * self.reference_velocity
 
 
+# Of the kernel support (Physics.neighbour_skin), by dimension: measured best of 0-0.2 on the 2-D and
+# 3-D dam breaks (README, levers); in 3-D the extra candidates of larger cells cost more.
+DEFAULT_NEIGHBOUR_SKIN = {2: 0.1, 3: 0.05}
+
+
 @dataclass(frozen=True)
 class Physics:
     """Equations and numerical options (defaults follow the thesis, Ch. 2)."""
@@ -262,9 +267,20 @@ class Physics:
     # density update is unstable at 40 (a still tank blew up at t = 0.1 s, CFL 0.2); 10 stays stable.
     verlet_correction_interval: int = 10
     courant: float = 0.2
+    # Neighbour-search cells of 2h (1 + skin); the particles are sorted by cell again only once one
+    # may have moved half the skin since the last sort, instead of every step (results change at
+    # round-off only: the same pairs, summed in another order). None: 0.1 in 2-D, 0.05 in 3-D, or 0
+    # (sort every step) with open boundaries, whose buffers create and delete particles every step.
+    neighbour_skin: float | None = None
     dt_min: float = 1e-8
     max_density_deviation: float = 0.3
     allow_high_mach: bool = False  # stress tests only: accept c_s < 10 U_ref
+
+    def neighbour_skin_for(self, dimension: int, open_boundaries: bool) -> float:
+        """The skin the engine runs with (``neighbour_skin`` or its default)."""
+        if self.neighbour_skin is not None:
+            return float(self.neighbour_skin)
+        return 0.0 if open_boundaries else DEFAULT_NEIGHBOUR_SKIN[dimension]
 
     @property
     def sound_speed_value(self) -> float:

@@ -57,6 +57,10 @@ struct SimConfig {
     Real dt_min = 1e-9;   // a step below this stops the run
     Real dt_max = 1e30;
 
+    // Neighbour search: cells of 2h (1 + neighbour_skin); the particles are sorted by cell again
+    // once one may have moved half the skin (see Physics.neighbour_skin). 0 with open boundaries.
+    Real neighbour_skin = 0.0;
+
     // Blow-up detection.
     Real max_density_deviation = 0.3;  // |rho/rho0 - 1| beyond this stops the run
 

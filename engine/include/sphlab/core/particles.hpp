@@ -104,12 +104,17 @@ struct ParticleSet {
     // Reorders the persistent arrays so that new index k holds old particle order[k]. Scratch
     // buffers are kept between calls, so a step allocates nothing.
     // One parallel region for all arrays: at a few thousand particles a step is short enough for
-    // a fork and join per array to show.
-    void permute(const std::vector<std::uint32_t>& order) {
+    // a fork and join per array to show. with_step_start: the start-of-step state too (a sort in
+    // the middle of a step).
+    void permute(const std::vector<std::uint32_t>& order, bool with_step_start = false) {
         const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(order.size());
-        for_each_persistent_array([&](auto& a) { scratch(a).resize(a.size()); });
+        auto arrays = [&](auto&& fn) {
+            for_each_persistent_array(fn);
+            if (with_step_start) { fn(position_start); fn(velocity_start); fn(density_start); }
+        };
+        arrays([&](auto& a) { scratch(a).resize(a.size()); });
 #pragma omp parallel
-        for_each_persistent_array([&](auto& a) {
+        arrays([&](auto& a) {
             auto& tmp = scratch(a);
 #pragma omp for schedule(static)
             for (std::ptrdiff_t k = 0; k < n; ++k) tmp[k] = a[order[k]];

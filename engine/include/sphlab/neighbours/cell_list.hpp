@@ -1,7 +1,9 @@
 // Cell-linked list neighbour search, standalone: no physics here.
 //
-// The cell edge is the kernel support divided by SPHLAB_CELLS_PER_SUPPORT (R), and a search visits
-// the 2R+1 cells along each axis around the point's cell. Particles are reordered so that each
+// The cell edge is the kernel support plus an optional skin, divided by SPHLAB_CELLS_PER_SUPPORT
+// (R), and a search visits the 2R+1 cells along each axis around the point's cell. With a skin the
+// list stays exact while no point has moved more than half the skin since the last sort (see
+// Grid::skin), so a caller may re-sort only then. Particles are reordered so that each
 // cell's particles are contiguous in memory; cells are numbered with x fastest, so the 2R+1
 // cells of a row in x form one contiguous range. Periodic axes wrap with the minimum-image shift;
 // they need at least three supports (so at least 2R+1 cells): no neighbour cell is visited twice.
@@ -24,6 +26,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -44,10 +47,12 @@ struct Grid {
     Vec<Dim> inv_cell_size = Vec<Dim>::Ones();
     std::array<bool, Dim> periodic{};
     std::array<int, Dim> cells{};
-    Real support = 1.0;
+    Real support = 1.0;  // the search radius
 
+    // skin: how much longer than the support the stencil's reach should be (cells of
+    // (support + skin) / R); 0 for cells of the support.
     static Grid make(const Vec<Dim>& lower, const Vec<Dim>& upper, const std::array<bool, Dim>& periodic,
-                     Real support) {
+                     Real support, Real skin = 0.0) {
         Grid g;
         g.lower = lower;
         g.upper = upper;
@@ -55,13 +60,14 @@ struct Grid {
         g.periodic = periodic;
         g.support = support;
         if (!(support > 0.0)) throw std::invalid_argument("kernel support must be positive");
+        if (!(skin >= 0.0 && std::isfinite(skin))) throw std::invalid_argument("cell skin must be non-negative");
         for (int a = 0; a < Dim; ++a) {
             if (!(g.extent[a] > 0.0))
                 throw std::invalid_argument("domain upper bound must exceed lower bound on axis " + std::to_string(a));
             // The cell edge exceeds the support by a relative 1e-9 so that rounding in the cell
             // index can never put two points closer than the support two cells apart.
             constexpr int R = cells_per_support;
-            const double n = std::floor(g.extent[a] / (support / R * (1.0 + 1e-9)));
+            const double n = std::floor(g.extent[a] / ((support + skin) / R * (1.0 + 1e-9)));
             if (n > 1e7) throw std::invalid_argument("domain too large for the kernel support (over 1e7 cells per axis)");
             g.cells[a] = std::max(1, static_cast<int>(n));
             if (periodic[a] && g.cells[a] < 3 * R && g.extent[a] >= 3.0 * support * (1.0 - 1e-12)) g.cells[a] = 3 * R;
@@ -71,6 +77,19 @@ struct Grid {
             g.inv_cell_size[a] = g.cells[a] / g.extent[a];
         }
         return g;
+    }
+
+    // The skin the cells give: how much longer than the support the stencil reaches along every
+    // axis (R cell edges minus the support; an axis whose stencil spans all its cells from any
+    // cell, non-periodic and at most R + 1 cells long, has no limit). A search around the cell a
+    // point was sorted into finds every neighbour within the support as long as neither has moved
+    // by half of it since the sort. 0 where a periodic axis had to be cut into cells of the support.
+    Real skin() const {
+        Real s = std::numeric_limits<Real>::infinity();
+        for (int a = 0; a < Dim; ++a)
+            if (periodic[a] || cells[a] > cells_per_support + 1)
+                s = std::min(s, cells_per_support * extent[a] / cells[a] / (1.0 + 1e-9) - support);
+        return std::max<Real>(s, 0.0);
     }
 
     std::size_t cell_count() const {
@@ -103,9 +122,12 @@ public:
     void configure(const Grid<Dim>& grid) {
         grid_ = grid;
         support2_ = grid.support * grid.support;
+        skin_ = grid.skin();
         cell_start_.assign(grid.cell_count() + 1, 0);
     }
     const Grid<Dim>& grid() const { return grid_; }
+    // (Grid::skin.)
+    Real skin() const { return skin_; }
 
     // Computes order (new index -> old index) that sorts the points by cell, stably, and the
     // cell ranges valid once the points are stored in that order.
@@ -308,7 +330,7 @@ private:
     }
 
     Grid<Dim> grid_;
-    Real support2_ = 1.0;
+    Real support2_ = 1.0, skin_ = 0.0;
     std::vector<std::uint32_t> cell_start_, cursor_, keys_, sorted_cell_;
     ColourTiles<Dim> tiles_;
 #if SPHLAB_CELL_INDEX_ONLY

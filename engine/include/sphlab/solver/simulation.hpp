@@ -94,6 +94,8 @@ public:
 
     // Wall-clock seconds spent per phase since construction.
     struct Timings { double sort = 0, interaction = 0, integration = 0, probes = 0, open_boundaries = 0; } timings;
+    // Sorts by cell since construction (with a neighbour skin, fewer than steps).
+    std::int64_t sort_count() const { return sorts_; }
 
     // Re-evaluates pressure from density (after density was edited from Python).
     void refresh_pressure();
@@ -118,6 +120,8 @@ public:
 
 private:
     void sort_particles();
+    bool sort_due() const;
+    bool sorts_every_step() const;
     void interact();
     void symplectic_step(Real dt);
     void verlet_step(Real dt);
@@ -142,6 +146,8 @@ private:
     CellList<Dim> cells_;
     OpenBoundaries<Dim> open_;
     std::vector<std::uint32_t> order_;
+    Real moved_since_sort_ = 0.0;  // bound on any particle's displacement since the last sort (m)
+    std::int64_t sorts_ = 0;
     bool any_moving_ = false;
     Real time_ = 0.0;
     Real last_dt_ = 0.0;

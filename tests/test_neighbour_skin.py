@@ -1,0 +1,149 @@
+"""Cells with a skin (Physics.neighbour_skin): the engine sorts the particles by cell only once one
+may have moved half the skin since the last sort, and searches around the cell each was sorted
+into. The search must then still find exactly the pairs within the support (brute force on the
+moved points); beyond half the skin it can miss pairs (so the bound matters); a run that sorts
+lazily matches one that sorts every step to round-off, sorting far less often."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from test_neighbours import NONINT, NONINT_SUPPORT, brute_pairs, case_ids, periodic_cases, uniform_points
+
+from sphlab import _engine, bench, scenes
+from sphlab.engine import build_simulation
+from sphlab.errors import SceneError
+
+
+def skin_of(lower, upper, periodic, support: float, skin: float) -> float:
+    fn = _engine.neighbour_grid_skin_2d if len(lower) == 2 else _engine.neighbour_grid_skin_3d
+    return fn(np.asarray(lower, float), np.asarray(upper, float), list(periodic), float(support), float(skin))
+
+
+SEARCHES = ("position", "stored_cell", "half")  # probes; the gather loop; the half-pair loop
+
+
+def moved_pairs(points, moved, lower, upper, periodic, support: float, skin: float, search: str) -> set:
+    """The pairs within the support at the ``moved`` positions, found in the cells ``points`` were
+    sorted into, by one of the engine's three searches."""
+    fn = _engine.neighbour_pairs_2d if points.shape[1] == 2 else _engine.neighbour_pairs_3d
+    i, j = fn(points, np.asarray(lower, float), np.asarray(upper, float), list(periodic), support,
+              search == "half", skin, moved, search == "stored_cell")
+    pairs = set(zip(np.asarray(i).tolist(), np.asarray(j).tolist()))
+    assert len(pairs) == len(i), "a pair was reported more than once"
+    return pairs
+
+
+def displaced(rng: np.random.Generator, points: np.ndarray, lower, upper, periodic, length: float) -> np.ndarray:
+    """Each point moved by exactly ``length`` in a random direction; off a periodic face the point
+    is not wrapped back (as between two sorts), on the other axes it stays inside the domain."""
+    d = rng.normal(size=points.shape)
+    d *= length / np.linalg.norm(d, axis=1, keepdims=True)
+    moved = points + d
+    for a, p in enumerate(periodic):
+        if not p:
+            moved[:, a] = np.clip(moved[:, a], lower[a], np.nextafter(upper[a], -np.inf))
+    return moved
+
+
+@pytest.mark.parametrize("dim,periodic", [(d, p) for d in (2, 3) for p in periodic_cases(d)],
+                         ids=[f"{d}d-{i}" for d in (2, 3) for i in case_ids(d)])
+def test_every_pair_found_after_moves_within_half_the_skin(dim: int, periodic: tuple[bool, ...]) -> None:
+    rng = np.random.default_rng(900 + dim + 7 * sum(periodic))
+    lower, upper = (np.asarray(b, float) for b in NONINT[dim])
+    support, requested = NONINT_SUPPORT, 0.2 * NONINT_SUPPORT
+    skin = skin_of(lower, upper, periodic, support, requested)
+    assert skin >= requested * (1 - 1e-6), "the grid must give at least the skin asked for"
+    points = uniform_points(rng, 900 if dim == 2 else 1500, lower, upper)
+    for fraction in (0.5 * (1 - 1e-9), 0.3):
+        moved = displaced(rng, points, lower, upper, periodic, fraction * skin)
+        expected, ambiguous = brute_pairs(moved, lower, upper, periodic, support)
+        assert len(expected) > len(points)
+        for search in SEARCHES:
+            got = moved_pairs(points, moved, lower, upper, periodic, support, requested, search)
+            assert not (expected - got - ambiguous) and not (got - expected - ambiguous), search
+
+
+def test_moves_beyond_half_the_skin_can_lose_pairs() -> None:
+    """Two points sorted two cells apart and moved towards each other by more than half the skin
+    are within the support but outside each other's stencil: the bound is needed."""
+    support, requested = 0.1, 0.02
+    lower, upper, periodic = np.zeros(2), np.ones(2), (False, False)
+    skin = skin_of(lower, upper, periodic, support, requested)
+    edge = 1.0 / np.floor(1.0 / (support + requested))
+    points = np.array([[1.5 * edge, 0.5], [3.5 * edge, 0.5]])  # in cells 1 and 3
+    step = 0.5 * (2 * edge - 0.9 * support)  # each moves this far: they end 0.9 support apart
+    assert step > 0.5 * skin
+    moved = points + np.array([[step, 0.0], [-step, 0.0]])
+    assert np.linalg.norm(moved[0] - moved[1]) < support
+    for search in ("stored_cell", "half"):  # (a search around the current position still finds it)
+        assert moved_pairs(points, moved, lower, upper, periodic, support, requested, search) == set()
+        assert moved_pairs(moved, moved, lower, upper, periodic, support, requested, search) == {(0, 1)}
+
+
+def test_grid_skin_on_short_axes() -> None:
+    s = 0.125
+    # A periodic axis of exactly three supports is cut into cells of the support: no skin there.
+    assert skin_of((0.0, 0.0), (3 * s, 1.0), (True, False), s, 0.2 * s) == 0.0
+    # A non-periodic axis two cells long is searched whole from either cell: it does not limit.
+    assert skin_of((0.0, 0.0), (1.0, 0.2), (False, False), s, 0.2 * s) >= 0.2 * s
+    # No skin asked for: what the rounding of extent / support down to whole cells leaves (7 cells of 1/7).
+    assert skin_of((0.0, 0.0), (1.0, 1.0), (False, False), s, 0.0) == pytest.approx(1 / 7 - s, rel=1e-6)
+
+
+def _dambreak(skin: float | None, integrator: str, tight: bool):
+    """The ~2 300-particle dam break; ``tight``: its domain stretched so that the cells are only 0.2 %
+    longer than the support (the whole cells of the usual domain leave a skin of 1.5 % by themselves)."""
+    scene = bench.dambreak_scene(31, integrator)
+    scene.physics = replace(scene.physics, neighbour_skin=skin)
+    if tight:
+        support, lo, up = 2 * scene.smoothing_length, np.array(scene.domain.lower), np.array(scene.domain.upper)
+        up = lo + np.ceil((up - lo) / support) * support * 1.002
+        scene.domain = replace(scene.domain, upper=tuple(up))
+    return build_simulation(scene, threads=2).simulation
+
+
+@pytest.mark.parametrize("integrator,skin", [("verlet", 0.2), ("symplectic", 0.2), ("symplectic", 0.001)])
+def test_lazy_sorting_matches_sorting_every_step(integrator: str, skin: float) -> None:
+    """The same pairs in another summation order: the states agree to round-off after 200 steps
+    of the dam break's collapse, while the particles are sorted far less often. A skin of 0.001
+    of the support makes the symplectic corrector's pass sort in mid-step too (its predicted
+    positions), which shows as more sorts than steps."""
+    tight = skin < 0.01
+    lazy, every = _dambreak(skin, integrator, tight), _dambreak(0.0, integrator, tight)
+    steps = 200
+    for sim in (lazy, every):
+        while sim.step < steps:
+            sim.advance(sim.time + 1e-3)
+    assert lazy.step == every.step
+    a, b = lazy.fields(), every.fields()
+    ia, ib = np.argsort(a["particle_id"]), np.argsort(b["particle_id"])
+    dx = bench.dambreak_scene(31, integrator).particle_spacing
+    assert np.max(np.abs(a["position"][ia] - b["position"][ib])) < 1e-11 * dx
+    assert np.max(np.abs(a["velocity"][ia] - b["velocity"][ib])) < 1e-11 * np.max(np.abs(b["velocity"]))
+    assert every.sort_count >= every.step
+    if skin >= 0.1:
+        assert lazy.sort_count < every.sort_count / 3
+    else:  # a small skin: sorted about every step, some of them in mid-step
+        assert lazy.sort_count > every.step
+
+
+def test_open_boundaries_sort_every_step_and_refuse_a_skin() -> None:
+    scene = scenes.open_channel(end_time=0.02)
+    sim = build_simulation(scene, threads=2).simulation  # the default skin: none with open boundaries
+    sort0 = sim.sort_count
+    sim.advance(scene.end_time)
+    assert sim.sort_count - sort0 == sim.step
+    scene.physics = replace(scene.physics, neighbour_skin=0.2)
+    with pytest.raises(SceneError, match="neighbour_skin"):
+        scene.validate()
+
+
+@pytest.mark.parametrize("value", [-0.1, 1.5, float("nan")])
+def test_bad_skin_is_refused(value: float) -> None:
+    scene = scenes.taylor_green(20)
+    scene.physics = replace(scene.physics, neighbour_skin=value)
+    with pytest.raises(SceneError, match="neighbour_skin"):
+        scene.validate()
