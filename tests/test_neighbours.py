@@ -279,8 +279,9 @@ def check_colouring(points: np.ndarray, lower, upper, periodic, support: float) 
                          ids=[f"{d}d-{i}" for d in (2, 3) for i in case_ids(d)])
 def test_half_stencil_colours_write_to_disjoint_cells(dim: int, periodic: tuple[bool, ...]) -> None:
     """Non-integer cell counts (7, 5 and 6 cells): tiles of 4 cells in 2-D give one tile per axis,
-    of 2 cells in 3-D an odd number of tiles (3, 2, 3), whose last tile on a periodic axis wraps
-    onto the first and needs a colour of its own. The clustered points leave many tiles empty."""
+    of 2 cells in 3-D odd numbers of tiles (3, 2, 3), made even on a periodic axis, where the last
+    tile wraps onto the first (one tile more, or one fewer where tiles would get too short). The
+    clustered points leave many tiles empty."""
     rng = np.random.default_rng(700 + dim + int("".join(str(int(p)) for p in periodic), 2))
     lower, upper = NONINT[dim]
     pts = np.concatenate([uniform_points(rng, 900 if dim == 2 else 1500, lower, upper),
@@ -291,8 +292,8 @@ def test_half_stencil_colours_write_to_disjoint_cells(dim: int, periodic: tuple[
 @pytest.mark.parametrize("dim,periodic", [(d, p) for d in (2, 3) for p in periodic_cases(d)],
                          ids=[f"{d}d-{i}" for d in (2, 3) for i in case_ids(d)])
 def test_half_stencil_colours_with_many_tiles(dim: int, periodic: tuple[bool, ...]) -> None:
-    """A smaller support: 2-D 30 x 23 cells (7 x 5 tiles, the last absorbing the remainder; odd
-    counts on periodic axes), 3-D 14 x 10 x 13 cells (7 x 5 x 6 tiles)."""
+    """A smaller support: 2-D 30 x 23 cells (7 x 5 tiles of unequal length, made 8 or 6 on periodic
+    axes), 3-D 14 x 10 x 13 cells (7 x 5 x 6 tiles, likewise)."""
     rng = np.random.default_rng(900 + dim + int("".join(str(int(p)) for p in periodic), 2))
     lower, upper = NONINT[dim]
     support = 0.0333 if dim == 2 else 0.0701
@@ -308,3 +309,18 @@ def test_half_stencil_colours_on_the_shortest_periodic_axes(dim: int) -> None:
     s = 0.125
     lower, upper = np.zeros(dim), np.full(dim, 3 * s)
     check_colouring(uniform_points(rng, 300 if dim == 2 else 600, lower, upper), lower, upper, (True,) * dim, s)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_small_periodic_box_shares_every_colour_between_tiles(dim: int) -> None:
+    """15 cells per periodic axis: 3 tiles of 4-5 cells would need a third colour per axis and leave
+    one tile per colour (no work to share between threads); the tile count is made even instead,
+    so every colour has several tiles."""
+    rng = np.random.default_rng(1000 + dim)
+    s = 1.0 / 15.5
+    lower, upper = np.zeros(dim), np.ones(dim)
+    pts = uniform_points(rng, 2000 if dim == 2 else 6000, lower, upper)
+    assert check_colouring(pts, lower, upper, (True,) * dim, s) == 2 ** dim
+    fn = _engine.half_stencil_colouring_2d if dim == 2 else _engine.half_stencil_colouring_3d
+    tiles_per_colour = np.bincount(np.asarray(fn(pts, lower, upper, [True] * dim, s)["tile_colour"]))
+    assert tiles_per_colour.min() >= 2 ** (dim - 1)

@@ -23,14 +23,17 @@ from sphlab.bench_levers import VARIANTS, with_physics
 from sphlab.engine import build_simulation
 from sphlab.scene import Scene
 
-CASES = ("peer", "dambreak_2d", "dambreak_3d")
+CASES = ("peer", "taylor_green", "dambreak_2d", "dambreak_3d")
 
 
 def case_scene(case: str, size: float) -> Scene:
     """peer: PySPH's dam break as ``make bench-peers`` runs it (3 938 particles, t = 0.7 s);
-    dambreak_2d / dambreak_3d: the dam breaks of :mod:`sphlab.bench` at about ``size`` particles."""
+    taylor_green: its Taylor-Green vortex (nx = 50, t = 0.5); dambreak_2d / dambreak_3d: the dam
+    breaks of :mod:`sphlab.bench` at about ``size`` particles."""
     if case == "peer":
         return bench_peers.dambreak_scene(0.7)
+    if case == "taylor_green":
+        return bench_peers.taylor_green_scene(50)
     if case == "dambreak_2d":
         return bench.dambreak_scene(bench.nearest(bench.dambreak_count, size), "verlet")
     return bench.dambreak_3d_scene(bench.nearest(bench.dambreak_3d_count, size), "verlet")
@@ -43,7 +46,7 @@ def compare(names: Sequence[str], case: str, size: float, threads: int, steps: i
             for n in names]
     scene = case_scene(case, size)
     dt0 = scene.physics.courant * scene.smoothing_length / scene.physics.sound_speed_value  # acoustic limit
-    end = scene.end_time if case == "peer" else steps * dt0
+    end = scene.end_time if case in ("peer", "taylor_green") else steps * dt0
     chunk = end / max(1, round((end / dt0) / chunk_steps))
     wall = [0.0] * len(sims)
     t = 0.0

@@ -24,17 +24,21 @@ public:
     // The half stencil of a point reaches R cells on either side along every axis but the
     // slowest, and R cells ahead along the slowest. Tiles at least 2R cells long (R along the
     // slowest axis) coloured by tile coordinate modulo 2 keep a whole tile between two tiles of one
-    // colour, so what they reach is disjoint. Along an axis the last tile takes the remainder
-    // cells (so no tile is shorter than the edge); on a periodic axis with an odd number of tiles
-    // the last tile, which wraps onto the first, takes a colour of its own.
+    // colour, so what they reach is disjoint. The cells of an axis are shared out evenly (tile
+    // lengths differ by one at most). On a periodic axis the last tile wraps onto the first, so
+    // the tile count there is made even (one tile more, or one fewer where the tiles would get
+    // too short): an odd count would need a third colour, and a small periodic box, three tiles
+    // per axis, would run one tile per colour, with nothing to share between threads.
     void build(const std::array<int, Dim>& cells, const std::array<bool, Dim>& periodic, int reach,
                const std::vector<std::uint32_t>& cell_start) {
-        std::array<int, Dim> edge{}, count{}, colours{};
+        std::array<int, Dim> count{}, colours{};
         std::size_t total = 1, tile_total = 1;
         for (int a = 0; a < Dim; ++a) {
-            edge[a] = std::max(base_edge * reach, (a == Dim - 1 ? 1 : 2) * reach);
-            count[a] = std::max(1, cells[a] / edge[a]);
-            colours[a] = count[a] == 1 ? 1 : (periodic[a] && count[a] % 2 == 1 ? 3 : 2);
+            const int shortest = (a == Dim - 1 ? 1 : 2) * reach;
+            count[a] = std::max(1, cells[a] / std::max(base_edge * reach, shortest));
+            if (periodic[a] && count[a] % 2 == 1 && count[a] > 1)
+                count[a] += cells[a] / (count[a] + 1) >= shortest ? 1 : -1;
+            colours[a] = count[a] == 1 ? 1 : 2;
             total *= static_cast<std::size_t>(colours[a]);
             tile_total *= static_cast<std::size_t>(count[a]);
         }
@@ -46,10 +50,9 @@ public:
             std::array<int, Dim> lo{}, hi{};  // the tile's cells, inclusive
             std::size_t q = 0;
             for (int a = Dim - 1; a >= 0; --a) {
-                lo[a] = t[a] * edge[a];
-                hi[a] = t[a] == count[a] - 1 ? cells[a] - 1 : lo[a] + edge[a] - 1;
-                const int odd_last = periodic[a] && count[a] % 2 == 1 && count[a] > 1 && t[a] == count[a] - 1;
-                q = q * static_cast<std::size_t>(colours[a]) + static_cast<std::size_t>(odd_last ? 2 : t[a] % 2);
+                lo[a] = static_cast<int>(static_cast<long long>(t[a]) * cells[a] / count[a]);
+                hi[a] = static_cast<int>(static_cast<long long>(t[a] + 1) * cells[a] / count[a]) - 1;
+                q = q * static_cast<std::size_t>(colours[a]) + static_cast<std::size_t>(t[a] % 2);
             }
             const std::size_t first = ranges_.size();
             add_rows(cells, cell_start, lo, hi);
