@@ -286,7 +286,7 @@ void Simulation<Dim>::advance(Real t_end) {
         reflect_at_symmetry_plane();
         Real moved = 0.0;
         const Failure f = check_state<Dim>(ps_, config_.reference_density, config_.max_density_deviation,
-                                           config_.domain_lower, config_.domain_upper, config_.periodic, &moved);
+                                           config_.domain_lower, config_.domain_upper, config_.periodic, moved);
         moved_since_sort_ += moved;
         timings.integration += (omp_get_wtime() - t0) - (timings.interaction + timings.sort + timings.open_boundaries - nested0);
         if (f.failed) {
@@ -331,12 +331,15 @@ std::vector<std::pair<std::string, Real>> Simulation<Dim>::interaction_forms_dif
     return out;
 }
 
+// within_step: a sort between the symplectic predictor and corrector, which keeps positions just
+// outside a periodic face unwrapped (a wrap would split a particle from its start-of-step state;
+// the cell list takes them in its edge cells) and reorders the start-of-step state too.
 template <int Dim>
-void Simulation<Dim>::sort_particles() {
+void Simulation<Dim>::sort_particles(bool within_step) {
     const double t0 = omp_get_wtime();
-    wrap_periodic();
+    if (!within_step) wrap_periodic();
     cells_.sort(ps_.position, order_);
-    if constexpr (CellList<Dim>::needs_permute) ps_.permute(order_);
+    if constexpr (CellList<Dim>::needs_permute) ps_.permute(order_, within_step);
     moved_since_sort_ = 0.0;
     ++sorts_;
     timings.sort += omp_get_wtime() - t0;
@@ -344,7 +347,7 @@ void Simulation<Dim>::sort_particles() {
 
 // While no particle may have moved half the skin since the last sort (the sum of the steps'
 // largest moves bounds that), the cell list still finds every pair within the support (Grid::skin).
-// Scenes with open boundaries, or neighbour_skin = 0, sort every step (cells of the support).
+// Scenes with neighbour_skin = 0 (all those with open boundaries) sort every step.
 template <int Dim>
 bool Simulation<Dim>::sort_due() const {
     return sorts_every_step() || !(moved_since_sort_ < 0.5 * cells_.skin());
@@ -352,7 +355,7 @@ bool Simulation<Dim>::sort_due() const {
 
 template <int Dim>
 bool Simulation<Dim>::sorts_every_step() const {
-    return !open_.empty() || config_.neighbour_skin == 0.0 || !(cells_.skin() > 0.0);
+    return config_.neighbour_skin == 0.0 || !(cells_.skin() > 0.0);
 }
 
 template <int Dim>
@@ -428,16 +431,11 @@ void Simulation<Dim>::symplectic_step(Real dt) {
     move_bodies(time_ + half);
     if (!sorts_every_step()) {
         // The corrector's pass sees the predicted positions: sort again first if they may have
-        // left the skin (without the periodic wrap, which would split a particle from its start
-        // state; the cell list takes positions just outside a periodic face).
+        // left the skin.
         const Real moved = max_step_displacement(ps_);
         if (!(moved_since_sort_ + moved < 0.5 * cells_.skin())) {
-            const double t0 = omp_get_wtime();
-            cells_.sort(ps_.position, order_);
-            if constexpr (CellList<Dim>::needs_permute) ps_.permute(order_, true);
+            sort_particles(true);
             moved_since_sort_ = moved;  // |x_end - x_mid| <= |x_end - x_start| + |x_mid - x_start|
-            ++sorts_;
-            timings.sort += omp_get_wtime() - t0;
         }
     }
     interact();

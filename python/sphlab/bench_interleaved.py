@@ -42,9 +42,9 @@ def case_scene(case: str, size: float) -> Scene:
 def compare(names: Sequence[str], case: str, size: float, threads: int, steps: int,
             chunk_steps: int) -> list[dict[str, Any]]:
     """Wall time per variant (the first is the reference) over the same simulated interval."""
-    sims = [build_simulation(with_physics(case_scene(case, size), dict(VARIANTS[n].physics)), threads).simulation
-            for n in names]
-    scene = case_scene(case, size)
+    scenes = [with_physics(case_scene(case, size), dict(VARIANTS[n].physics)) for n in names]
+    sims = [build_simulation(s, threads).simulation for s in scenes]
+    scene = scenes[0]
     dt0 = scene.physics.courant * scene.smoothing_length / scene.physics.sound_speed_value  # acoustic limit
     end = scene.end_time if case in ("peer", "taylor_green") else steps * dt0
     chunk = end / max(1, round((end / dt0) / chunk_steps))

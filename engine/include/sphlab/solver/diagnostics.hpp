@@ -55,10 +55,10 @@ Real max_step_displacement(const ParticleSet<Dim>& ps) {
 
 // Checks every particle for non-finite state, density beyond the limit, or (fluid) leaving the
 // non-periodic domain; reports the lowest offending storage index so the report is reproducible.
-// With max_displacement, also returns max_step_displacement there (one pass for both).
+// Also sets max_displacement to max_step_displacement (one pass for both).
 template <int Dim>
 Failure check_state(const ParticleSet<Dim>& ps, Real rho0, Real max_deviation, const Vec<Dim>& lower,
-                    const Vec<Dim>& upper, const std::array<bool, Dim>& periodic, Real* max_displacement = nullptr) {
+                    const Vec<Dim>& upper, const std::array<bool, Dim>& periodic, Real& max_displacement) {
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps.size());
     auto bad = [&](std::ptrdiff_t i) -> int {
         const bool finite = ps.position[i].allFinite() && ps.velocity[i].allFinite() && std::isfinite(ps.density[i]);
@@ -71,13 +71,12 @@ Failure check_state(const ParticleSet<Dim>& ps, Real rho0, Real max_deviation, c
     };
     std::ptrdiff_t first = n;
     Real d2 = 0.0;
-    const bool displacement = max_displacement != nullptr;
 #pragma omp parallel for schedule(static) reduction(min : first) reduction(max : d2)
     for (std::ptrdiff_t i = 0; i < n; ++i) {
         if (i < first && bad(i)) first = i;
-        if (displacement) d2 = std::max(d2, (ps.position[i] - ps.position_start[i]).squaredNorm());
+        d2 = std::max(d2, (ps.position[i] - ps.position_start[i]).squaredNorm());
     }
-    if (displacement) *max_displacement = std::sqrt(d2);
+    max_displacement = std::sqrt(d2);
     Failure f;
     if (first == n) return f;
     f.failed = true;

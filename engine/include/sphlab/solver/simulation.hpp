@@ -119,7 +119,7 @@ public:
     void restore_clock(const Clock& c);
 
 private:
-    void sort_particles();
+    void sort_particles(bool within_step = false);
     bool sort_due() const;
     bool sorts_every_step() const;
     void interact();
