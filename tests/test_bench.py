@@ -71,3 +71,53 @@ def test_phase_split_within_wall_time(quick):
     total = ds["phase_time"].sum("phase")
     assert (ds["phase_time"] >= 0).all()
     assert (total <= ds["wall_time"] * (1 + 1e-9)).all()
+
+
+def test_concurrent_copies_give_the_speed_up_ceiling(quick):
+    """Every multi-thread throughput case has its 'concurrent' twin (that many 1-thread copies at
+    once), whose throughput ratio is the ceiling the case's efficiency is measured against."""
+    ds = quick[1]
+    group, threads = ds["group"].values, ds["threads"].values
+    for name in ("speedup_ceiling", "efficiency_vs_ceiling"):
+        assert "long_name" in ds[name].attrs
+    multi = (group == "throughput") & (threads == 2)
+    twins = (group == "concurrent") & (threads == 2)
+    assert multi.sum() == twins.sum() == 4  # the quick run: two 2-D dam breaks, two 3-D scenes
+    assert np.isfinite(ds["speedup_ceiling"].values[multi]).all()
+    np.testing.assert_allclose(ds["efficiency_vs_ceiling"].values[multi],
+                               ds["speedup"].values[multi] / ds["speedup_ceiling"].values[multi])
+    np.testing.assert_array_equal(np.sort(ds["speedup_ceiling"].values[multi]), np.sort(ds["speedup"].values[twins]))
+    assert np.isnan(ds["speedup_ceiling"].values[threads == 1]).all()
+
+
+def test_run_concurrently_runs_the_jobs_at_once():
+    """Two jobs that each wait for the other: they finish only if they run at the same time
+    (one after the other, the barrier times out and the error reaches the caller)."""
+    import threading
+
+    meet = threading.Barrier(2, timeout=5)
+    assert bench.run_concurrently([meet.wait, meet.wait]) < 5
+    lonely = threading.Barrier(2, timeout=0.1)
+    with pytest.raises(threading.BrokenBarrierError):
+        bench.run_concurrently([lonely.wait])
+
+
+def test_concurrent_simulations_match_one_alone():
+    """Two 1-thread simulations advanced at once (as the ceiling measurement runs them) give
+    bitwise the state of one advanced alone: no scratch array is shared between them."""
+    from sphlab.engine import build_simulation
+
+    scene = bench.dambreak_scene(bench.nearest(bench.dambreak_count, 2e3), "verlet")
+    alone, a, b = (build_simulation(scene, 1).simulation for _ in range(3))
+    alone.advance(0.02)
+    bench.run_concurrently([lambda: a.advance(0.02), lambda: b.advance(0.02)])
+    for sim in (a, b):
+        assert sim.step == alone.step > 20
+        for field in ("position", "velocity", "density"):
+            np.testing.assert_array_equal(sim.fields()[field], alone.fields()[field])
+
+
+def test_copies_need_one_thread_each():
+    scene = bench.dambreak_scene(4, "verlet")
+    with pytest.raises(ValueError, match="threads must be 1"):
+        bench.time_case(scene, 2, 2, 1, copies=2)

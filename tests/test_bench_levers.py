@@ -3,6 +3,8 @@ Markdown table from a synthetic report."""
 
 from __future__ import annotations
 
+import pytest
+
 from sphlab import bench_levers as bl
 
 
@@ -42,3 +44,17 @@ def test_interleaved_scene_variants_cover_the_same_steps():
     default, every = rows
     assert default["ratio"] == 1.0 and default["steps"] == every["steps"] >= 50
     assert every["sorts"] >= every["steps"] > default["sorts"]
+
+
+def test_interleaved_thread_counts_side_by_side():
+    """--side-by-side: each thread count and the 1-thread copies run the same steps; speed-ups are
+    throughput ratios to the 1-thread run (the copies' counts both simulations)."""
+    from sphlab import bench_interleaved as bi
+
+    rows = bi.compare(["default"], "dambreak_2d", 1e3, [1, 2], steps=60, chunk_steps=30)
+    one, two, copies = rows
+    assert [(r["threads"], r["copies"]) for r in rows] == [(1, 1), (2, 1), (1, 2)]
+    assert one["steps"] == two["steps"] == copies["steps"] >= 50
+    assert one["speed_up"] == 1.0
+    assert two["speed_up"] == pytest.approx(one["wall_time"] / two["wall_time"])
+    assert copies["speed_up"] == pytest.approx(2 * one["wall_time"] / copies["wall_time"])

@@ -22,6 +22,7 @@ import gc
 import math
 import os
 import resource
+import threading
 import time
 import warnings
 from pathlib import Path
@@ -270,37 +271,78 @@ def _rss_bytes() -> int:
         return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
 
-def time_case(scene: Scene, threads: int, steps: int, warmup: int) -> dict[str, Any]:
-    """Build a fresh simulation, take ``warmup`` steps, then time at least ``steps`` steps."""
+def run_steps(sim: Any, k: int, guess: float) -> None:
+    """Advance ``sim`` by ``k`` steps (``guess``: the time step before the first one is known)."""
+    target = sim.step + k
+    while sim.step < target:  # a step is cut short only at t_end: aim half a step early
+        sim.advance(sim.time + (target - sim.step - 0.5) * (sim.time_step_limit()["dt"] or guess))
+
+
+def run_concurrently(jobs: Sequence[Callable[[], None]]) -> float:
+    """Run the jobs at once, one Python thread each (``advance`` releases the GIL, and each thread
+    keeps its own OpenMP thread count), and return the wall time until the last one finishes."""
+    start_together = threading.Barrier(len(jobs) + 1)
+    errors: list[BaseException] = []
+
+    def run(job: Callable[[], None]) -> None:
+        start_together.wait()
+        try:
+            job()
+        except BaseException as e:  # re-raised below, in the caller's thread
+            errors.append(e)
+
+    workers = [threading.Thread(target=run, args=(job,)) for job in jobs]
+    for w in workers:
+        w.start()
+    start_together.wait()
+    start = time.perf_counter()
+    for w in workers:
+        w.join()
+    wall = time.perf_counter() - start
+    if errors:
+        raise errors[0]
+    return wall
+
+
+def time_case(scene: Scene, threads: int, steps: int, warmup: int, copies: int = 1) -> dict[str, Any]:
+    """Build a fresh simulation, take ``warmup`` steps, then time at least ``steps`` steps.
+
+    ``copies`` > 1 (with ``threads`` = 1): that many independent 1-thread simulations of the scene
+    timed at once, each on its own core: what the machine gives work that needs no communication,
+    the ceiling of a ``copies``-thread speed-up (shared caches, memory bandwidth and a shared host
+    lower it below ``copies``). The record's ``threads`` is then the number of cores in use.
+    """
+    if copies > 1 and threads != 1:
+        raise ValueError(f"copies = {copies} runs 1-thread simulations side by side: threads must be 1, not {threads}")
     gc.collect()
     load, rss0 = os.getloadavg()[0], _rss_bytes()
-    sim = build_simulation(scene, threads).simulation
+    sims = [build_simulation(scene, threads).simulation for _ in range(copies)]
+    sim = sims[0]
     guess = scene.physics.courant * scene.smoothing_length / scene.physics.sound_speed_value  # before step 1
-
-    def run_steps(k: int) -> None:
-        target = sim.step + k
-        while sim.step < target:  # a step is cut short only at t_end: aim half a step early
-            sim.advance(sim.time + (target - sim.step - 0.5) * (sim.time_step_limit()["dt"] or guess))
-
-    run_steps(warmup)
-    rss = _rss_bytes() - rss0
+    for s in sims:
+        run_steps(s, warmup, guess)
+    rss = (_rss_bytes() - rss0) / copies
     before, s0 = sim.timings(), sim.step
     cpu0 = _cpu_seconds()
-    start = time.perf_counter()
-    run_steps(steps)
-    wall = time.perf_counter() - start
+    if copies == 1:
+        start = time.perf_counter()
+        run_steps(sim, steps, guess)
+        wall = time.perf_counter() - start
+    else:
+        wall = run_concurrently([lambda s=s: run_steps(s, steps, guess) for s in sims])
     cpu = _cpu_seconds() - cpu0
     after = sim.timings()
     n = len(sim.fields()["position"])
     done = sim.step - s0
-    del sim
+    del sim, sims
     gc.collect()
-    return {"particles": n, "fluid_particles": sum(len(f.points) for f in scene.fluids), "threads": threads,
+    cores = threads * copies
+    return {"particles": n, "fluid_particles": sum(len(f.points) for f in scene.fluids), "threads": cores,
             "steps": done, "wall_time": wall, "phase_time": [after[p] - before[p] for p in PHASES],
-            "particle_steps_per_s": n * done / wall, "cost_ns": 1e9 * wall / (n * done),
+            "particle_steps_per_s": copies * n * done / wall, "cost_ns": 1e9 * wall / (copies * n * done),
             "peak_rss_per_particle": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0 / n,
             "rss_increase_per_particle": rss / n, "integrator": scene.physics.integrator, "load_1min": load,
-            "cpu_share": cpu / (wall * threads)}
+            "cpu_share": cpu / (wall * cores)}
 
 
 def _cpu_seconds() -> float:
@@ -309,14 +351,14 @@ def _cpu_seconds() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def best_of(variants: dict[str, tuple[Scene, int]], steps: int, repeats: int, extra: dict[str, dict[str, Any]],
-            neighbours_of: Scene) -> list[dict[str, Any]]:
-    """Time each variant (scene, threads) ``repeats`` times, interleaved so a load spike on the
-    shared machine hits them alike, and keep each variant's fastest run."""
+def best_of(variants: dict[str, tuple[Scene, int] | tuple[Scene, int, int]], steps: int, repeats: int,
+            extra: dict[str, dict[str, Any]], neighbours_of: Scene) -> list[dict[str, Any]]:
+    """Time each variant (scene, threads[, copies]) ``repeats`` times, interleaved so a load spike on
+    the shared machine hits them alike, and keep each variant's fastest run."""
     best: dict[str, dict[str, Any]] = {}
     for _ in range(repeats):
-        for key, (scene, threads) in variants.items():
-            rec = time_case(scene, threads, steps, max(2, steps // 10))
+        for key, (scene, threads, *copies) in variants.items():
+            rec = time_case(scene, threads, steps, max(2, steps // 10), *copies)
             print(f"  {key}: N={rec['particles']} threads={threads} {rec['wall_time']:.3f} s", flush=True)
             if key not in best or rec["wall_time"] < best[key]["wall_time"]:
                 best[key] = {**rec, **extra[key]}
@@ -334,10 +376,16 @@ def physics_cases(resolution: int, threads: int, quick: bool, repeats: int) -> l
 
 def throughput_cases(name: str, scene: Scene, threads: Sequence[int], quick: bool,
                      repeats: int) -> list[dict[str, Any]]:
-    """One scene timed at every thread count."""
+    """One scene timed at every thread count, and as that many 1-thread copies at once (group
+    "concurrent": the machine's ceiling for the speed-up, see :func:`time_case`)."""
     steps = default_steps(sum(len(p.points) for p in [*scene.fluids, *scene.walls, *scene.bodies]), quick)
+    variants: dict[str, Any] = {f"{name}/t{t}": (scene, t) for t in threads}
     extra = {f"{name}/t{t}": {"scene": name, "group": "throughput", "physics": "full"} for t in threads}
-    return best_of({f"{name}/t{t}": (scene, t) for t in threads}, steps, repeats, extra, scene)
+    for t in threads:
+        if t > 1:
+            variants[f"{name}/{t}x1"] = (scene, 1, t)
+            extra[f"{name}/{t}x1"] = {"scene": name, "group": "concurrent", "physics": "full"}
+    return best_of(variants, steps, repeats, extra, scene)
 
 
 def run_cases(sizes: Sequence[float], size_3d: float, physics_size: float, threads: Sequence[int],
@@ -359,11 +407,20 @@ def run_cases(sizes: Sequence[float], size_3d: float, physics_size: float, threa
     records: list[dict[str, Any]] = []
     for _, run in sorted(plan, key=lambda c: c[0]):
         records += run()
+    def matching(rec: dict[str, Any], group: str, threads: int) -> dict[str, Any] | None:
+        found = [b for b in records if (b["scene"], b["particles"], b["physics"], b["group"], b["threads"])
+                 == (rec["scene"], rec["particles"], rec["physics"], group, threads)]
+        return found[0] if found else None
+
     for rec in records:
-        rec["interactions_per_s"] = rec["particles"] * rec["mean_neighbours_all"] * rec["steps"] / rec["wall_time"]
-        base = [b for b in records if (b["scene"], b["particles"], b["physics"], b["group"], b["threads"])
-                == (rec["scene"], rec["particles"], rec["physics"], rec["group"], 1)]
-        rec["speedup"] = base[0]["wall_time"] / rec["wall_time"] if base else math.nan
+        rec["interactions_per_s"] = rec["particle_steps_per_s"] * rec["mean_neighbours_all"]
+        base = matching(rec, "throughput" if rec["group"] == "concurrent" else rec["group"], 1)
+        # throughput over the 1-thread run's: the speed-up, or for the concurrent copies its ceiling
+        rec["speedup"] = rec["particle_steps_per_s"] / base["particle_steps_per_s"] if base else math.nan
+    for rec in records:
+        ceiling = matching(rec, "concurrent", rec["threads"]) if rec["group"] == "throughput" else None
+        rec["speedup_ceiling"] = ceiling["speedup"] if ceiling else math.nan
+        rec["efficiency_vs_ceiling"] = rec["speedup"] / rec["speedup_ceiling"] if ceiling else math.nan
     return records
 
 
@@ -387,13 +444,18 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "steps": ("1", "timed steps (after the warm-up)"),
     "wall_time": ("s", "wall time of the timed steps"),
     "particle_steps_per_s": ("s-1", "particles x steps / wall time"),
-    "interactions_per_s": ("s-1", "neighbour interactions per second: N x mean_neighbours_all x steps / wall"),
+    "interactions_per_s": ("s-1", "neighbour interactions per second: particle_steps_per_s x mean_neighbours_all"),
     "mean_neighbours": ("1", "mean neighbours within 2h of a fluid particle at t = 0, self included"),
     "mean_neighbours_all": ("1", "mean neighbours within 2h over all particles at t = 0, self included"),
     "cost_ns": ("ns", "wall time per particle-step"),
     "peak_rss_per_particle": ("B", "process peak RSS (ru_maxrss, whole run so far) / particles"),
     "rss_increase_per_particle": ("B", "RSS growth from building the simulation and warming up / particles"),
-    "speedup": ("1", "wall time with 1 thread / wall time with this many threads"),
+    "speedup": ("1", "particle-steps/s over the 1-thread run's (group concurrent: of that many 1-thread copies "
+                     "at once, the machine's ceiling for the speed-up)"),
+    "speedup_ceiling": ("1", "throughput of this many 1-thread copies run at once over one 1-thread run's (NaN: "
+                             "1 thread, or not a throughput case)"),
+    "efficiency_vs_ceiling": ("1", "speed-up / speedup_ceiling: the engine's own parallel efficiency, the shared "
+                                   "caches, memory bandwidth and host taken out"),
     "load_1min": ("1", "1-minute load average when the run started (the machine is shared)"),
 }
 
@@ -406,7 +468,7 @@ def to_dataset(records: list[dict[str, Any]], attrs: dict[str, Any]) -> xr.Datas
         ds[key] = ("case", np.array([r[key] for r in records]), {"units": units, "long_name": long_name})
     ds["phase_time"] = (("case", "phase"), np.array([r["phase_time"] for r in records]),
                         {"units": "s", "long_name": "engine wall time per phase during the timed steps"})
-    for key, text in (("scene", "benchmark scene"), ("group", "throughput or physics comparison"),
+    for key, text in (("scene", "benchmark scene"), ("group", "throughput, concurrent (1-thread copies at once, threads = copies) or physics comparison"),
                       ("physics", "full: artificial viscosity + density diffusion; inviscid: neither"),
                       ("integrator", "time integrator (verlet: one interaction pass per step)")):
         ds[key] = ("case", np.array([r[key] for r in records], dtype=object), {"long_name": text})
@@ -425,16 +487,21 @@ def to_dataset(records: list[dict[str, Any]], attrs: dict[str, Any]) -> xr.Datas
 
 def markdown_table(records: list[dict[str, Any]]) -> str:
     """The per-case results as a Markdown table."""
-    head = ("| case | physics | N | threads | steps | wall (s) | Mpart-steps/s | Minteract/s | neighbours "
-            "fluid/all | sort/inter/integ/probes % | ns/part-step | speed-up | peak RSS/N (B) | "
-            "RSS growth/N (B) | load |")
+    head = ("| case | group | physics | N | threads | steps | wall (s) | Mpart-steps/s | Minteract/s | neighbours "
+            "fluid/all | sort/inter/integ/probes % | ns/part-step | speed-up | ceiling | efficiency vs ceiling | "
+            "peak RSS/N (B) | RSS growth/N (B) | load |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
+
+    def num(x: float) -> str:
+        return "-" if math.isnan(x) else f"{x:.2f}"
+
     for r in records:
         split = "/".join(f"{100 * t / r['wall_time']:.0f}" for t in r["phase_time"])
-        lines.append(f"| {r['scene']} | {r['physics']} | {r['particles']} | {r['threads']} | {r['steps']} | "
-                     f"{r['wall_time']:.3f} | {r['particle_steps_per_s'] / 1e6:.2f} | "
+        lines.append(f"| {r['scene']} | {r['group']} | {r['physics']} | {r['particles']} | {r['threads']} | "
+                     f"{r['steps']} | {r['wall_time']:.3f} | {r['particle_steps_per_s'] / 1e6:.2f} | "
                      f"{r['interactions_per_s'] / 1e6:.1f} | {r['mean_neighbours']:.1f}/{r['mean_neighbours_all']:.1f}"
-                     f" | {split} | {r['cost_ns']:.0f} | {r['speedup']:.2f} | {r['peak_rss_per_particle']:.0f} | "
+                     f" | {split} | {r['cost_ns']:.0f} | {r['speedup']:.2f} | {num(r['speedup_ceiling'])} | "
+                     f"{num(r['efficiency_vs_ceiling'])} | {r['peak_rss_per_particle']:.0f} | "
                      f"{r['rss_increase_per_particle']:.0f} | {r['load_1min']:.1f} |")
     return "\n".join(lines)
 
@@ -526,6 +593,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"\n2-D cost ratio (1 thread): {float(ds['cost_ratio_largest_vs_smallest']):.2f} "
           f"({ds['cost_ratio_largest_vs_smallest'].attrs['long_name']})")
     print(f"full / inviscid time ratio: {float(ds['physics_time_ratio']):.3f}")
+    for r in records:
+        if r["group"] == "throughput" and r["threads"] > 1:
+            print(f"{r['scene']} N={r['particles']}: {r['threads']}-thread speed-up {r['speedup']:.2f}, "
+                  f"{r['threads']} 1-thread copies at once {r['speedup_ceiling']:.2f} (the machine's ceiling): "
+                  f"efficiency {r['speedup'] / r['threads']:.2f} raw, {r['efficiency_vs_ceiling']:.2f} of the ceiling")
     print(f"load average at end: {end_load[0]:.2f}; wrote {args.out / 'bench_engine.nc'} and .png")
     return 0
 

@@ -5,7 +5,11 @@ timed in separate processes one after another (:mod:`sphlab.bench_levers`) need 
 scene variant (Physics fields replaced, the installed engine) can instead run side by side: one
 simulation per variant, all advanced to the same times in short chunks, one after the other, each
 chunk's wall time added to its variant's, so a drift hits them all alike. Every ``advance`` call
-starts from a sort, so a chunk should hold tens of steps (``--chunk-steps``). A benchmark, not a test.
+starts from a sort, so a chunk should hold tens of steps (``--chunk-steps``). ``--side-by-side`` puts
+the thread counts in the same loop, which measures the parallel speed-up free of the drift
+(``--variants default --side-by-side``), next to the same number of 1-thread copies run at once:
+the machine's own ceiling for it (on this shared host 1.55-1.75 for two cores, not 2). A
+benchmark, not a test.
 """
 
 from __future__ import annotations
@@ -39,28 +43,44 @@ def case_scene(case: str, size: float) -> Scene:
     return bench.dambreak_3d_scene(bench.nearest(bench.dambreak_3d_count, size), "verlet")
 
 
-def compare(names: Sequence[str], case: str, size: float, threads: int, steps: int,
+def compare(names: Sequence[str], case: str, size: float, threads: int | Sequence[int], steps: int,
             chunk_steps: int) -> list[dict[str, Any]]:
-    """Wall time per variant (the first is the reference) over the same simulated interval."""
-    scenes = [with_physics(case_scene(case, size), dict(VARIANTS[n].physics)) for n in names]
-    sims = [build_simulation(s, threads).simulation for s in scenes]
-    scene = scenes[0]
+    """Wall time per (variant, thread count) over the same simulated interval, advanced side by side.
+
+    ``threads`` is one count or several: with several, every variant runs at each of them in the
+    same loop, so the thread-count speed-up is measured under the same drift as the variants, and
+    the first variant also runs as that many 1-thread copies at once (``copies`` > 1: what the
+    machine gives independent work on that many cores, the ceiling of the speed-up; see
+    :func:`sphlab.bench.time_case`). ``ratio`` is a row's wall time over the first row's;
+    ``speed_up`` the row's throughput over its variant's at the first count.
+    """
+    counts = [threads] if isinstance(threads, int) else list(threads)
+    scenes = {n: with_physics(case_scene(case, size), dict(VARIANTS[n].physics)) for n in names}
+    runs = [(n, t, 1) for t in counts for n in names] + [(names[0], 1, t) for t in counts if len(counts) > 1 and t > 1]
+    sims = [[build_simulation(scenes[n], t).simulation for _ in range(c)] for n, t, c in runs]
+    scene = scenes[names[0]]
     dt0 = scene.physics.courant * scene.smoothing_length / scene.physics.sound_speed_value  # acoustic limit
     end = scene.end_time if case in ("peer", "taylor_green") else steps * dt0
     chunk = end / max(1, round((end / dt0) / chunk_steps))
-    wall = [0.0] * len(sims)
+    wall = [0.0] * len(runs)
     t = 0.0
     while t < end * (1 - 1e-12):
         t = min(end, t + chunk)
-        for k, sim in enumerate(sims):
-            start = time.perf_counter()
-            sim.advance(t)
-            wall[k] += time.perf_counter() - start
+        for k, group in enumerate(sims):
+            if len(group) == 1:
+                start = time.perf_counter()
+                group[0].advance(t)
+                wall[k] += time.perf_counter() - start
+            else:
+                wall[k] += bench.run_concurrently([lambda s=s: s.advance(t) for s in group])
     rows = []
-    for n, sim, w in zip(names, sims, wall):
-        rows.append({"variant": n, "case": case, "threads": threads, "particles": len(sim.fields()["position"]),
+    for (n, t, c), group, w in zip(runs, sims, wall):
+        base = next(w0 for (n0, t0, c0), w0 in zip(runs, wall) if n0 == n and t0 == counts[0] and c0 == 1)
+        sim = group[0]
+        rows.append({"variant": n, "case": case, "threads": t, "copies": c, "particles": len(sim.fields()["position"]),
                      "steps": int(sim.step), "sorts": int(sim.sort_count), "wall_time": w,
-                     "ratio": w / wall[0], "phase_time": sim.timings()})
+                     "ratio": w / wall[0], "speed_up": c * base / w,
+                     "parallel_efficiency": c * base / w * counts[0] / (t * c), "phase_time": sim.timings()})
     return rows
 
 
@@ -73,6 +93,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--case", choices=CASES, default="peer")
     ap.add_argument("--size", type=float, default=1e5, help="particles of the dambreak_* cases")
     ap.add_argument("--threads", default="1,2")
+    ap.add_argument("--side-by-side", action="store_true",
+                    help="run the thread counts side by side too (the speed-up under one drift), not one after another")
     ap.add_argument("--steps", type=int, default=200, help="about this many steps (dambreak_* cases)")
     ap.add_argument("--chunk-steps", type=int, default=50)
     ap.add_argument("--out", type=Path, default=None, help="also write OUT/bench/interleaved_<case>.json")
@@ -82,13 +104,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     if bad:
         ap.error(f"not scene variants: {bad}; choose from {scene_variants}")
     print(f"load average at start: {os.getloadavg()[0]:.2f}", flush=True)
+    counts = [int(x) for x in args.threads.split(",")]
+    groups = [counts] if args.side_by_side else [[c] for c in counts]
     rows = []
-    for threads in (int(x) for x in args.threads.split(",")):
-        for r in compare(names, args.case, args.size, threads, args.steps, args.chunk_steps):
+    for group in groups:
+        for r in compare(names, args.case, args.size, group, args.steps, args.chunk_steps):
             p = r["phase_time"]
-            print(f"{r['case']} N={r['particles']} t{threads} {r['variant']}: steps {r['steps']} sorts {r['sorts']} "
-                  f"wall {r['wall_time']:.3f} s ratio {r['ratio']:.3f} (sort {p['sort']:.3f}, interaction "
-                  f"{p['interaction']:.3f}, integration {p['integration']:.3f})", flush=True)
+            label = f"{r['copies']}x1-thread copies" if r["copies"] > 1 else f"t{r['threads']}"
+            print(f"{r['case']} N={r['particles']} {label} {r['variant']}: steps {r['steps']} sorts {r['sorts']} "
+                  f"wall {r['wall_time']:.3f} s ratio {r['ratio']:.3f} speed-up {r['speed_up']:.3f} (sort "
+                  f"{p['sort']:.3f}, interaction {p['interaction']:.3f}, integration {p['integration']:.3f})", flush=True)
             rows.append(r)
     if args.out:
         path = args.out / "bench" / f"interleaved_{args.case}.json"
