@@ -1,9 +1,11 @@
 """Engine throughput benchmark: ``python -m sphlab.bench --out DIR [--quick] [--sizes 1e4,1e5,1e6] [--case C]``.
 
 Times a fixed number of steps (after a short warm-up) of the 2-D dam break at several sizes and
-of a 3-D tank of still water and a 3-D dam break (about 2e5 particles), each with 1 and 2 threads,
-plus the dam break with full physics
-(artificial viscosity + density diffusion) against its inviscid, diffusion-free specialisation.
+of a 3-D tank of still water and a 3-D dam break (about 2e5 particles), each with 1 and 2 threads
+and as two 1-thread copies at once (the machine's own ceiling for the 2-thread speed-up), plus the
+dam break with full physics (artificial viscosity + density diffusion) against its inviscid,
+diffusion-free specialisation. The variants of a case run side by side, a few steps each in turn,
+so that the shared host's drift cancels in their ratios.
 The throughput cases use the Verlet integrator (one interaction pass per step, as DualSPHysics'
 reference numbers). Writes ``DIR/bench_engine.nc`` and ``DIR/bench_engine.png`` and prints a
 Markdown table. A benchmark, not a test: the numbers depend on the machine and on its load.
@@ -247,9 +249,12 @@ def write_dualsphysics(records: list[dict[str, Any]], out: Path, quick: bool, at
     return js, mdp
 
 
+CHUNK_STEPS = 8  # steps per turn of the side-by-side timing
+
+
 def default_steps(n: int, quick: bool) -> int:
-    """Timed steps: ~200 at 1e4 particles, ~50 at 1e5, ~13 at 1e6 (10 in quick mode)."""
-    return 10 if quick else max(10, round(200 * (1e4 / n) ** 0.6))
+    """Timed steps per repeat: ~200 at 1e4 particles, ~50 at 1e5, 16 at 1e6 and above (10 in quick mode)."""
+    return 10 if quick else max(2 * CHUNK_STEPS, round(200 * (1e4 / n) ** 0.6))
 
 
 def mean_neighbours(scene: Scene) -> tuple[float, float]:
@@ -304,6 +309,51 @@ def run_concurrently(jobs: Sequence[Callable[[], None]]) -> float:
     return wall
 
 
+class _Timed:
+    """One benchmark variant's simulations (``copies`` of them, 1 thread each, when copies > 1),
+    built and warmed up, and the wall time of their timed steps so far."""
+
+    def __init__(self, scene: Scene, threads: int, copies: int, warmup: int) -> None:
+        if copies > 1 and threads != 1:
+            raise ValueError(f"copies = {copies} runs 1-thread simulations side by side: threads must be 1, "
+                             f"not {threads}")
+        gc.collect()
+        self.scene, self.threads, self.copies = scene, threads, copies
+        self.load, rss0 = os.getloadavg()[0], _rss_bytes()
+        self.sims = [build_simulation(scene, threads).simulation for _ in range(copies)]
+        self.guess = scene.physics.courant * scene.smoothing_length / scene.physics.sound_speed_value  # before step 1
+        for sim in self.sims:
+            run_steps(sim, warmup, self.guess)
+        self.rss = (_rss_bytes() - rss0) / copies
+        self.before, self.first_step = self.sims[0].timings(), self.sims[0].step
+        self.wall = self.cpu = 0.0
+
+    def advance(self, steps: int) -> None:
+        """Time ``steps`` more steps (of every copy at once)."""
+        cpu0 = _cpu_seconds()
+        if self.copies == 1:
+            start = time.perf_counter()
+            run_steps(self.sims[0], steps, self.guess)
+            self.wall += time.perf_counter() - start
+        else:
+            self.wall += run_concurrently([lambda s=s: run_steps(s, steps, self.guess) for s in self.sims])
+        self.cpu += _cpu_seconds() - cpu0
+
+    def record(self) -> dict[str, Any]:
+        """The timed steps so far as a benchmark record; frees the simulations."""
+        sim, after = self.sims[0], self.sims[0].timings()
+        n, done, wall, copies = len(sim.fields()["position"]), sim.step - self.first_step, self.wall, self.copies
+        cores = self.threads * copies
+        self.sims.clear()
+        gc.collect()
+        return {"particles": n, "fluid_particles": sum(len(f.points) for f in self.scene.fluids), "threads": cores,
+                "steps": done, "wall_time": wall, "phase_time": [after[p] - self.before[p] for p in PHASES],
+                "particle_steps_per_s": copies * n * done / wall, "cost_ns": 1e9 * wall / (copies * n * done),
+                "peak_rss_per_particle": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0 / n,
+                "rss_increase_per_particle": self.rss / n, "integrator": self.scene.physics.integrator,
+                "load_1min": self.load, "cpu_share": self.cpu / (wall * cores)}
+
+
 def time_case(scene: Scene, threads: int, steps: int, warmup: int, copies: int = 1) -> dict[str, Any]:
     """Build a fresh simulation, take ``warmup`` steps, then time at least ``steps`` steps.
 
@@ -312,37 +362,29 @@ def time_case(scene: Scene, threads: int, steps: int, warmup: int, copies: int =
     the ceiling of a ``copies``-thread speed-up (shared caches, memory bandwidth and a shared host
     lower it below ``copies``). The record's ``threads`` is then the number of cores in use.
     """
-    if copies > 1 and threads != 1:
-        raise ValueError(f"copies = {copies} runs 1-thread simulations side by side: threads must be 1, not {threads}")
-    gc.collect()
-    load, rss0 = os.getloadavg()[0], _rss_bytes()
-    sims = [build_simulation(scene, threads).simulation for _ in range(copies)]
-    sim = sims[0]
-    guess = scene.physics.courant * scene.smoothing_length / scene.physics.sound_speed_value  # before step 1
-    for s in sims:
-        run_steps(s, warmup, guess)
-    rss = (_rss_bytes() - rss0) / copies
-    before, s0 = sim.timings(), sim.step
-    cpu0 = _cpu_seconds()
-    if copies == 1:
-        start = time.perf_counter()
-        run_steps(sim, steps, guess)
-        wall = time.perf_counter() - start
-    else:
-        wall = run_concurrently([lambda s=s: run_steps(s, steps, guess) for s in sims])
-    cpu = _cpu_seconds() - cpu0
-    after = sim.timings()
-    n = len(sim.fields()["position"])
-    done = sim.step - s0
-    del sim, sims
-    gc.collect()
-    cores = threads * copies
-    return {"particles": n, "fluid_particles": sum(len(f.points) for f in scene.fluids), "threads": cores,
-            "steps": done, "wall_time": wall, "phase_time": [after[p] - before[p] for p in PHASES],
-            "particle_steps_per_s": copies * n * done / wall, "cost_ns": 1e9 * wall / (copies * n * done),
-            "peak_rss_per_particle": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0 / n,
-            "rss_increase_per_particle": rss / n, "integrator": scene.physics.integrator, "load_1min": load,
-            "cpu_share": cpu / (wall * cores)}
+    timed = _Timed(scene, threads, copies, warmup)
+    timed.advance(steps)
+    return timed.record()
+
+
+def time_side_by_side(variants: dict[str, tuple[Scene, int, int]], steps: int, chunk_steps: int) -> dict[str, dict[str, Any]]:
+    """Time ``steps`` steps of each variant (scene, threads, copies), all built and warmed up first,
+    then advanced in turn ``chunk_steps`` steps at a time, so the shared host's drift (20-40 % over
+    seconds on some days) hits them alike and their ratios (speed-ups, physics costs) hold within a
+    run. Each ``advance`` of a lazily sorted scene starts with a sort: chunks of several steps."""
+    timed = {key: _Timed(scene, threads, copies, max(2, steps // 10)) for key, (scene, threads, copies) in variants.items()}
+    done = 0
+    while done < steps:
+        k = min(chunk_steps, steps - done)
+        for t in timed.values():
+            t.advance(k)
+        done += k
+    records = {}
+    for key, t in timed.items():
+        records[key] = t.record()
+        r = records[key]
+        print(f"  {key}: N={r['particles']} threads={r['threads']} {r['wall_time']:.3f} s", flush=True)
+    return records
 
 
 def _cpu_seconds() -> float:
@@ -351,41 +393,34 @@ def _cpu_seconds() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def best_of(variants: dict[str, tuple[Scene, int] | tuple[Scene, int, int]], steps: int, repeats: int,
-            extra: dict[str, dict[str, Any]], neighbours_of: Scene) -> list[dict[str, Any]]:
-    """Time each variant (scene, threads[, copies]) ``repeats`` times, interleaved so a load spike on
-    the shared machine hits them alike, and keep each variant's fastest run."""
-    best: dict[str, dict[str, Any]] = {}
-    for _ in range(repeats):
-        for key, (scene, threads, *copies) in variants.items():
-            rec = time_case(scene, threads, steps, max(2, steps // 10), *copies)
-            print(f"  {key}: N={rec['particles']} threads={threads} {rec['wall_time']:.3f} s", flush=True)
-            if key not in best or rec["wall_time"] < best[key]["wall_time"]:
-                best[key] = {**rec, **extra[key]}
+def _side_by_side(variants: dict[str, tuple[Scene, int, int]], steps: int, quick: bool, repeats: int,
+                  extra: dict[str, dict[str, Any]], neighbours_of: Scene) -> list[dict[str, Any]]:
+    """The variants timed side by side (:func:`time_side_by_side`) over ``steps`` x ``repeats`` steps."""
+    records = time_side_by_side(variants, steps * repeats, 5 if quick else CHUNK_STEPS)
     nb = mean_neighbours(neighbours_of)  # after the timing, so its pair arrays do not raise the peak RSS
-    return [{**rec, "mean_neighbours": nb[0], "mean_neighbours_all": nb[1]} for rec in best.values()]
+    return [{**rec, **extra[key], "mean_neighbours": nb[0], "mean_neighbours_all": nb[1]} for key, rec in records.items()]
 
 
 def physics_cases(resolution: int, threads: int, quick: bool, repeats: int) -> list[dict[str, Any]]:
     """Full physics against the inviscid, diffusion-free dam break at one thread count."""
     full, inviscid = dambreak_scene(resolution, "verlet"), dambreak_scene(resolution, "verlet", True)
     extra = {k: {"scene": "dambreak_2d", "group": "physics", "physics": k} for k in ("full", "inviscid")}
-    return best_of({"full": (full, threads), "inviscid": (inviscid, threads)},
-                   default_steps(dambreak_count(resolution), quick), repeats, extra, full)
+    return _side_by_side({"full": (full, threads, 1), "inviscid": (inviscid, threads, 1)},
+                         default_steps(dambreak_count(resolution), quick), quick, repeats, extra, full)
 
 
 def throughput_cases(name: str, scene: Scene, threads: Sequence[int], quick: bool,
                      repeats: int) -> list[dict[str, Any]]:
     """One scene timed at every thread count, and as that many 1-thread copies at once (group
-    "concurrent": the machine's ceiling for the speed-up, see :func:`time_case`)."""
+    "concurrent": the machine's ceiling for the speed-up, see :func:`time_case`), side by side."""
     steps = default_steps(sum(len(p.points) for p in [*scene.fluids, *scene.walls, *scene.bodies]), quick)
-    variants: dict[str, Any] = {f"{name}/t{t}": (scene, t) for t in threads}
+    variants = {f"{name}/t{t}": (scene, t, 1) for t in threads}
     extra = {f"{name}/t{t}": {"scene": name, "group": "throughput", "physics": "full"} for t in threads}
     for t in threads:
         if t > 1:
             variants[f"{name}/{t}x1"] = (scene, 1, t)
             extra[f"{name}/{t}x1"] = {"scene": name, "group": "concurrent", "physics": "full"}
-    return best_of(variants, steps, repeats, extra, scene)
+    return _side_by_side(variants, steps, quick, repeats, extra, scene)
 
 
 def run_cases(sizes: Sequence[float], size_3d: float, physics_size: float, threads: Sequence[int],
@@ -548,7 +583,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--physics-size", type=float, default=None, help="full-vs-inviscid size (default 1e5)")
     ap.add_argument("--threads", default="1,2", help="thread counts, 1 first")
     ap.add_argument("--repeats", type=int, default=None,
-                    help="interleaved repeats per case, fastest kept (default 2; 1 with --quick)")
+                    help="engine cases: timed steps x this, the variants advanced side by side in chunks; "
+                         "dualsphysics: interleaved full runs, fastest kept (default 2; 1 with --quick)")
     ap.add_argument("--case", choices=("engine", "dualsphysics", "all"), default="engine",
                     help="engine: the throughput cases above (default); dualsphysics: only the matched DualSPHysics "
                          "dam break; all: both")
@@ -583,7 +619,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         "integrator": "verlet", "benchmark": "sphlab engine throughput",
         "physics_2d": repr(dambreak_scene(4, "verlet").physics),
         "physics_3d": repr(still_water_scene(4, "verlet").physics),
-        "note": f"fastest of {repeats} interleaved runs per case; timings exclude scene building and warm-up; "
+        "note": f"the variants of a case (thread counts, 1-thread copies at once, physics) built and warmed up, then "
+                f"advanced in turn {CHUNK_STEPS} steps at a time ({repeats} x default_steps timed steps each); "
+                "timings exclude scene building and warm-up; "
                 "peak RSS is the process peak so far (cases run smallest first)"})
     ds = to_dataset(records, attrs)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -88,7 +88,11 @@ VARIANTS: dict[str, Variant] = {
 }
 NOT_TRIED = [
     ("single-precision relative positions/velocities", "a large change (mixed-precision storage and kernels through "
-     "every equation, plus the Taylor-Green/dam-break error study the issue asks for); not tried"),
+     "every equation, plus the Taylor-Green/dam-break error study the issue asks for), and the measurements say it "
+     "has little to win: the pair loop does not vectorise (scalar float arithmetic costs what double does on x86-64, "
+     "but for division and square root), dividing once per pair instead of in every term gained nothing (side by "
+     "side, 2-D 1e5: 0.993 / 1.013 at 1 / 2 threads), and the cost per particle-step is the same at 1e4 particles "
+     "(in cache) and 1e6 (1.00, make bench-engine), so halving the bytes moved would not show; not tried"),
     ("std::function/virtual calls, allocation in the step", "already absent: one function pointer per pass "
      "(dispatch table), the pair term is an inlined lambda, scratch arrays are reused; nothing to measure"),
 ]
@@ -235,6 +239,74 @@ def worker(spec: dict[str, Any]) -> None:
     print("RESULT " + json.dumps(out))
 
 
+def chunk_worker(spec: dict[str, Any]) -> None:
+    """Subprocess side of ``--side-by-side``: build the scene's simulation at every thread count,
+    warm them up, print READY, then for each line "THREADS STEPS" on stdin advance that
+    simulation STEPS steps and print its wall time; an empty line ends it."""
+    load_engine(spec["extension"])
+    from sphlab import bench
+
+    if spec.get("dim", 2) == 3:
+        scene = bench.dambreak_3d_scene(spec["resolution"], "verlet")
+    else:
+        scene = bench.dambreak_scene(spec["resolution"], "verlet", spec["inviscid"])
+    scene = with_physics(scene, spec.get("physics", {}))
+    timed = {t: bench._Timed(scene, t, 1, spec["warmup"]) for t in spec["threads"]}
+    print("READY", flush=True)
+    for line in sys.stdin:
+        if not line.strip():
+            break
+        t, k = (int(x) for x in line.split())
+        before = timed[t].wall
+        timed[t].advance(k)
+        print(f"WALL {timed[t].wall - before!r}", flush=True)
+    records = {str(t): {k: v for k, v in timed[t].record().items()
+                        if k in ("particles", "threads", "steps", "wall_time", "phase_time", "particle_steps_per_s",
+                                 "load_1min", "cpu_share")} for t in spec["threads"]}
+    print("RESULT " + json.dumps(records), flush=True)
+
+
+def side_by_side_runs(names: Sequence[str], specs: dict[str, dict[str, Any]], threads: Sequence[int], steps: int,
+                      chunk_steps: int) -> tuple[dict[str, dict[str, Any]], dict[str, list[dict[str, Any]]]]:
+    """Every variant's build in its own persistent process (:func:`chunk_worker`), all advanced in
+    turn ``chunk_steps`` steps at a time (the others wait, idle, on their pipes), so the host's
+    drift hits every build alike, as :mod:`sphlab.bench_interleaved` does for scene variants."""
+    procs = {}
+    for n in names:
+        code = f"from sphlab.bench_levers import chunk_worker; chunk_worker({specs[n]!r})"
+        procs[n] = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                    text=True, bufsize=1)
+
+    def reply(n: str, tag: str) -> str:
+        line = procs[n].stdout.readline()  # type: ignore[union-attr]
+        if not line.startswith(tag):
+            procs[n].kill()
+            raise RuntimeError(f"worker {n}: expected {tag}, got {line!r} (exit {procs[n].poll()})")
+        return line[len(tag):].strip()
+
+    for n in names:
+        reply(n, "READY")
+    chunks: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
+    done, turn = 0, 0
+    while done < steps:
+        k = min(chunk_steps, steps - done)
+        order = list(names[turn % len(names):]) + list(names[:turn % len(names)])  # rotate who goes first
+        for n in order:
+            for t in threads:
+                procs[n].stdin.write(f"{t} {k}\n")  # type: ignore[union-attr]
+                procs[n].stdin.flush()  # type: ignore[union-attr]
+                chunks[n].append({"threads": t, "steps": k, "wall_time": float(reply(n, "WALL"))})
+        done += k
+        turn += 1
+    results = {}
+    for n in names:
+        procs[n].stdin.write("\n")  # type: ignore[union-attr]
+        procs[n].stdin.flush()  # type: ignore[union-attr]
+        results[n] = json.loads(reply(n, "RESULT"))
+        procs[n].wait(timeout=60)
+    return results, chunks
+
+
 def call_worker(spec: dict[str, Any]) -> dict[str, Any]:
     code = f"from sphlab.bench_levers import worker; worker({spec!r})"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=3600)
@@ -326,9 +398,14 @@ def markdown(report: dict[str, Any]) -> str:
     lines = ["# Engine levers, one by one (ratios from one run)", "",
              f"Scene: {report.get('dim', 2)}-D dam break of `sphlab.bench`, N = {report['particles']}, h/dx = 1.3, "
              "Verlet, full physics "
-             f"unless stated; {report['steps']} timed steps after {report['warmup']} warm-up steps; fastest of "
-             f"{report['repeats']} interleaved repeats per (variant, threads), each in a fresh process after waiting "
-             "for idle CPUs. Ratio = variant wall time / default wall time in the same run (< 1: faster).", "",
+             f"unless stated; " + (
+                 f"{report['steps'] * report['repeats']} timed steps after {report['warmup']} warm-up steps, every "
+                 f"variant's build in its own process and all advanced in turn {report.get('chunk_steps')} steps at "
+                 "a time (side by side: the host's drift hits them alike)" if report.get("side_by_side") else
+                 f"{report['steps']} timed steps after {report['warmup']} warm-up steps; fastest of "
+                 f"{report['repeats']} interleaved repeats per (variant, threads), each in a fresh process after "
+                 "waiting for idle CPUs") + ". Ratio = variant wall time / default wall time in the same run "
+             "(< 1: faster).", "",
              "| lever | variant | what changed | time ratio 1 thr | time ratio 2 thr | Mpart-steps/s 1/2 thr | "
              "results vs default | kept | command |", "|---|---|---|---|---|---|---|---|---|"]
     for name, v in VARIANTS.items():
@@ -479,6 +556,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--repeats", type=int, default=3, help="interleaved repeats, fastest kept (default 3)")
     ap.add_argument("--wait-idle", type=float, default=60.0, help="wait up to this many s for idle CPUs per run")
+    ap.add_argument("--side-by-side", action="store_true",
+                    help="one persistent process per variant, all advanced in turn --chunk-steps steps at a time "
+                         "(steps x repeats in all): ratios free of the host's drift")
+    ap.add_argument("--chunk-steps", type=int, default=10, help="steps per turn with --side-by-side (default 10)")
     ap.add_argument("--build-only", action="store_true", help="build the variants and stop")
     ap.add_argument("--no-accuracy", action="store_true", help="skip the results check (digests, TG, impact time)")
     ap.add_argument("--accuracy-only", action="store_true",
@@ -514,7 +595,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     load0 = os.getloadavg()[0]
     print(f"load average at start: {load0:.2f}", flush=True)
     runs: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
-    for rep in range(args.repeats):
+    results: dict[str, dict[str, Any]] = {}
+    if args.side_by_side:
+        specs = {n: {"variant": n, "extension": ext[n], "resolution": r, "inviscid": VARIANTS[n].inviscid,
+                     "physics": dict(VARIANTS[n].physics), "dim": args.dim, "threads": threads, "warmup": warmup}
+                 for n in names}
+        results, runs = side_by_side_runs(names, specs, threads, args.steps * args.repeats, args.chunk_steps)
+        for n in names:
+            print(f"  {n}: " + ", ".join(f"t{t} {results[n][str(t)]['wall_time']:.3f} s" for t in threads), flush=True)
+    for rep in range(0 if args.side_by_side else args.repeats):
         order = names[rep % len(names):] + names[:rep % len(names)]  # rotate who goes first
         for n in order:
             spec = {"mode": "timing", "variant": n, "extension": ext[n], "resolution": r, "inviscid":
@@ -525,8 +614,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"  repeat {rep + 1} {n}: " + ", ".join(
                 f"t{x['threads']} {x['wall_time']:.3f} s (idle {x['idle_cpus']:.2f}, CPU share {x['cpu_share']:.2f})"
                 for x in res["timings"]), flush=True)
-    results: dict[str, dict[str, Any]] = {}
-    for n in names:
+    for n in names if not args.side_by_side else ():
         results[n] = {}
         for t in threads:
             best = min((x for x in runs[n] if x["threads"] == t), key=lambda x: x["wall_time"])
@@ -535,11 +623,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         for t in threads:
             results[n][str(t)]["ratio"] = results[n][str(t)]["wall_time"] / results["default"][str(t)]["wall_time"]
     accuracy = {} if args.no_accuracy else accuracy_checks(names, ext, args.scratch)
-    spread = {str(t): max(x["wall_time"] for x in runs["default"] if x["threads"] == t)
-              / min(x["wall_time"] for x in runs["default"] if x["threads"] == t) for t in threads}
+    spread = {} if args.side_by_side else {
+        str(t): max(x["wall_time"] for x in runs["default"] if x["threads"] == t)
+        / min(x["wall_time"] for x in runs["default"] if x["threads"] == t) for t in threads}
     report = {"command": "python -m sphlab.bench_levers " + " ".join(argv if argv is not None else sys.argv[1:]),
               "particles": results["default"][str(threads[0])]["particles"], "dim": args.dim, "steps": args.steps, "warmup": warmup,
-              "repeats": args.repeats, "threads": threads, "results": results, "runs": runs, "accuracy": accuracy,
+              "repeats": args.repeats, "side_by_side": args.side_by_side, "chunk_steps": args.chunk_steps,
+              "threads": threads, "results": results, "runs": runs, "accuracy": accuracy,
               "flags": {n: VARIANTS[n].flags for n in names}, "machine": bench.machine_info(),
               "load_start": load0, "load_end": os.getloadavg()[0], "git_commit": git_commit(),
               "default_spread": spread}
