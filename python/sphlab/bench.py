@@ -367,18 +367,21 @@ def time_case(scene: Scene, threads: int, steps: int, warmup: int, copies: int =
     return timed.record()
 
 
-def time_side_by_side(variants: dict[str, tuple[Scene, int, int]], steps: int, chunk_steps: int) -> dict[str, dict[str, Any]]:
-    """Time ``steps`` steps of each variant (scene, threads, copies), all built and warmed up first,
-    then advanced in turn ``chunk_steps`` steps at a time, so the shared host's drift (20-40 % over
-    seconds on some days) hits them alike and their ratios (speed-ups, physics costs) hold within a
-    run. Each ``advance`` of a lazily sorted scene starts with a sort: chunks of several steps."""
-    timed = {key: _Timed(scene, threads, copies, max(2, steps // 10)) for key, (scene, threads, copies) in variants.items()}
-    done = 0
-    while done < steps:
-        k = min(chunk_steps, steps - done)
-        for t in timed.values():
-            t.advance(k)
-        done += k
+def time_side_by_side(variants: dict[str, tuple[Scene, int, int]], steps: int | dict[str, int],
+                      rounds: int) -> dict[str, dict[str, Any]]:
+    """Time ``steps`` steps (one count, or one per variant) of each variant (scene, threads, copies),
+    all built and warmed up first, then advanced in turn over ``rounds`` rounds, each variant a
+    ``1/rounds`` share of its steps per round, so the shared host's drift (20-40 % over seconds on
+    some days) hits them alike and their ratios (speed-ups, physics costs, cost against N) hold
+    within a run. Each ``advance`` of a lazily sorted scene starts with a sort: chunks of several steps."""
+    total = steps if isinstance(steps, dict) else dict.fromkeys(variants, steps)
+    timed = {key: _Timed(scene, threads, copies, max(2, total[key] // 10))
+             for key, (scene, threads, copies) in variants.items()}
+    for k in range(rounds):
+        for key, t in timed.items():
+            share = total[key] * (k + 1) // rounds - total[key] * k // rounds
+            if share:
+                t.advance(share)
     records = {}
     for key, t in timed.items():
         records[key] = t.record()
@@ -396,7 +399,7 @@ def _cpu_seconds() -> float:
 def _side_by_side(variants: dict[str, tuple[Scene, int, int]], steps: int, quick: bool, repeats: int,
                   extra: dict[str, dict[str, Any]], neighbours_of: Scene) -> list[dict[str, Any]]:
     """The variants timed side by side (:func:`time_side_by_side`) over ``steps`` x ``repeats`` steps."""
-    records = time_side_by_side(variants, steps * repeats, 5 if quick else CHUNK_STEPS)
+    records = time_side_by_side(variants, steps * repeats, max(1, steps * repeats // (5 if quick else CHUNK_STEPS)))
     nb = mean_neighbours(neighbours_of)  # after the timing, so its pair arrays do not raise the peak RSS
     return [{**rec, **extra[key], "mean_neighbours": nb[0], "mean_neighbours_all": nb[1]} for key, rec in records.items()]
 

@@ -53,22 +53,24 @@ def scene_for(name: str, target: float) -> Any:
 
 def scaling_cases(sizes_2d: Sequence[float], sizes_3d: Sequence[float], threads: Sequence[int], quick: bool,
                   repeats: int, wait: float = 0.0) -> list[dict[str, Any]]:
-    """Each scene and size timed at every thread count, repeats interleaved; fastest kept."""
+    """Each scene's sizes and thread counts timed side by side (:func:`sphlab.bench.time_side_by_side`:
+    every (size, threads) built, then all advanced in turn, each its share of ``repeats`` x
+    default_steps steps per round), after waiting up to ``wait`` s for idle CPUs."""
     records: list[dict[str, Any]] = []
     for name, sizes in (("dambreak_2d", sizes_2d), ("still_water_3d", sizes_3d)):
+        variants, steps = {}, {}
         for target in sizes:
             scene = scene_for(name, target)
-            steps = bench.default_steps(int(target), quick)
-            best: dict[int, dict[str, Any]] = {}
-            for _ in range(repeats):
-                for t in threads:
-                    idle = wait_idle(t - 0.3, wait)
-                    rec = {**bench.time_case(scene, t, steps, max(2, steps // 10)), "idle_cpus": idle}
-                    print(f"  {name}: N={rec['particles']} threads={t} {rec['cost_ns']:.0f} ns/part-step "
-                          f"(load {rec['load_1min']:.2f}, {idle:.2f} CPUs idle before)", flush=True)
-                    if t not in best or rec["wall_time"] < best[t]["wall_time"]:
-                        best[t] = {**rec, "scene": name}
-            records += best.values()
+            for t in threads:
+                key = f"{name}/N{target:.0e}/t{t}"
+                variants[key] = (scene, t, 1)
+                steps[key] = repeats * bench.default_steps(int(target), quick)
+        idle = wait_idle(max(threads) - 0.3, wait)
+        rounds = max(1, min(steps.values()) // (5 if quick else bench.CHUNK_STEPS))
+        for rec in bench.time_side_by_side(variants, steps, rounds).values():
+            print(f"  {name}: N={rec['particles']} threads={rec['threads']} {rec['cost_ns']:.0f} ns/part-step "
+                  f"(load {rec['load_1min']:.2f}, {idle:.2f} CPUs idle before)", flush=True)
+            records.append({**rec, "scene": name, "idle_cpus": idle})
     return records
 
 
