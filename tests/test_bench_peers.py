@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from conftest import taylor_green
 
+import sphlab
 from sphlab import bench_peers, bench_scaling
 from sphlab.io import read_dataset
 
@@ -121,7 +122,8 @@ def test_scaling_quick_writes_complete_results(scaling_quick):
 def test_scaling_quick_controls_the_wait_policy(scaling_quick):
     ds = scaling_quick[1].set_coords("policy")
     spin = dict(zip(ds["policy"].values, ds["policy_effective_spincount"].values.tolist()))
-    assert spin["package_default"] == 10000  # sphlab's GOMP_SPINCOUNT default
+    assert spin["package_default"] == int(sphlab.GOMP_SPINCOUNT_DEFAULT) == 300  # sphlab's GOMP_SPINCOUNT default
+    assert spin["spin_10000"] == 10000  # an explicit GOMP_SPINCOUNT is respected
     assert spin["passive"] == 0
     assert spin["libgomp_default"] > 10000  # libgomp's own default (300000)
     assert spin["passive_env_only"] == 0  # an explicit OMP_WAIT_POLICY is respected (no spin-count default)

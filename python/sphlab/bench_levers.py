@@ -97,6 +97,7 @@ NOT_TRIED = [
      "(dispatch table), the pair term is an inlined lambda, scratch arrays are reused; nothing to measure"),
 ]
 SCRATCH = Path("/tmp/sphlab_levers")
+SETTLE_S = 0.01  # pause before each side-by-side chunk (side_by_side_runs)
 ENGINE_SOURCES = ("engine", "CMakeLists.txt", "pyproject.toml")
 ACCURACY_VERSION = 2  # bump when accuracy_numbers changes (invalidates the cached results checks)
 
@@ -153,9 +154,10 @@ def load_engine(extension: str) -> Any:
     """Load ``extension`` as sphlab._engine before anything imports the installed one."""
     import importlib.util
 
+    import sphlab  # the package only: the engine is loaded below
+
     if "OMP_WAIT_POLICY" not in os.environ:  # as sphlab.engine does, before libgomp loads
-        os.environ.setdefault("GOMP_SPINCOUNT", "10000")
-    import sphlab
+        os.environ.setdefault("GOMP_SPINCOUNT", sphlab.GOMP_SPINCOUNT_DEFAULT)
 
     spec = importlib.util.spec_from_file_location("sphlab._engine", extension)
     mod = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
@@ -267,21 +269,29 @@ def chunk_worker(spec: dict[str, Any]) -> None:
 
 
 def side_by_side_runs(names: Sequence[str], specs: dict[str, dict[str, Any]], threads: Sequence[int], steps: int,
-                      chunk_steps: int) -> tuple[dict[str, dict[str, Any]], dict[str, list[dict[str, Any]]]]:
+                      chunk_steps: int, envs: dict[str, dict[str, str]] | None = None,
+                      preambles: dict[str, str] | None = None, settle: float = SETTLE_S
+                      ) -> tuple[dict[str, dict[str, Any]], dict[str, list[dict[str, Any]]]]:
     """Every variant's build in its own persistent process (:func:`chunk_worker`), all advanced in
     turn ``chunk_steps`` steps at a time (the others wait, idle, on their pipes), so the host's
-    drift hits every build alike, as :mod:`sphlab.bench_interleaved` does for scene variants."""
+    drift hits every build alike, as :mod:`sphlab.bench_interleaved` does for scene variants.
+    ``envs`` / ``preambles``: a variant's process environment and Python run before the worker
+    (the OpenMP wait policies of :mod:`sphlab.bench_scaling`); each result's ``stderr`` is that
+    process's standard error. ``settle``: seconds of pause before each chunk, so that the OpenMP
+    threads of the process before, still spinning at their last barrier (libgomp's default spins
+    about 300 000 times), do not take cycles from the next one's chunk."""
     procs = {}
     for n in names:
-        code = f"from sphlab.bench_levers import chunk_worker; chunk_worker({specs[n]!r})"
+        code = (preambles or {}).get(n, "") + f"from sphlab.bench_levers import chunk_worker; chunk_worker({specs[n]!r})"
         procs[n] = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                    text=True, bufsize=1)
+                                    stderr=subprocess.PIPE, text=True, bufsize=1, env=(envs or {}).get(n))
 
     def reply(n: str, tag: str) -> str:
         line = procs[n].stdout.readline()  # type: ignore[union-attr]
         if not line.startswith(tag):
             procs[n].kill()
-            raise RuntimeError(f"worker {n}: expected {tag}, got {line!r} (exit {procs[n].poll()})")
+            err = procs[n].communicate()[1]
+            raise RuntimeError(f"worker {n}: expected {tag}, got {line!r} (exit {procs[n].poll()}):\n{err[-3000:]}")
         return line[len(tag):].strip()
 
     for n in names:
@@ -293,6 +303,7 @@ def side_by_side_runs(names: Sequence[str], specs: dict[str, dict[str, Any]], th
         order = list(names[turn % len(names):]) + list(names[:turn % len(names)])  # rotate who goes first
         for n in order:
             for t in threads:
+                time.sleep(settle)
                 procs[n].stdin.write(f"{t} {k}\n")  # type: ignore[union-attr]
                 procs[n].stdin.flush()  # type: ignore[union-attr]
                 chunks[n].append({"threads": t, "steps": k, "wall_time": float(reply(n, "WALL"))})
@@ -303,7 +314,7 @@ def side_by_side_runs(names: Sequence[str], specs: dict[str, dict[str, Any]], th
         procs[n].stdin.write("\n")  # type: ignore[union-attr]
         procs[n].stdin.flush()  # type: ignore[union-attr]
         results[n] = json.loads(reply(n, "RESULT"))
-        procs[n].wait(timeout=60)
+        results[n]["stderr"] = procs[n].communicate(timeout=60)[1]
     return results, chunks
 
 
@@ -601,6 +612,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                      "physics": dict(VARIANTS[n].physics), "dim": args.dim, "threads": threads, "warmup": warmup}
                  for n in names}
         results, runs = side_by_side_runs(names, specs, threads, args.steps * args.repeats, args.chunk_steps)
+        for n in names:
+            results[n].pop("stderr")
         for n in names:
             print(f"  {n}: " + ", ".join(f"t{t} {results[n][str(t)]['wall_time']:.3f} s" for t in threads), flush=True)
     for rep in range(0 if args.side_by_side else args.repeats):

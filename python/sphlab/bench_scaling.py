@@ -2,10 +2,11 @@
 
 Cost per particle-step against N (2-D dam break 1e4 ... 1e6, 3-D still water 2e4 ... 2e5) and
 against threads (1, 2), with the O(N) check (max/min cost per particle-step within 25 % per
-series); and the shared-machine check: a 2-thread run with the other core kept busy by a
-CPU-burning subprocess, under each OpenMP wait policy, as the slowdown against the same run
-unloaded. Each policy runs in its own subprocess with a controlled environment, because libgomp
-reads it once when it loads and :mod:`sphlab.engine` sets ``GOMP_SPINCOUNT=10000`` if it is unset;
+series; the sizes and thread counts of a series timed side by side); and the shared-machine
+check: a 2-thread run with the other core kept busy by a CPU-burning subprocess, under each
+OpenMP wait policy, as the slowdown against the same run unloaded. Each policy runs in its own
+persistent subprocess with a controlled environment, all advanced side by side, because libgomp
+reads it once when it loads and :mod:`sphlab.engine` sets ``GOMP_SPINCOUNT=300`` if it is unset;
 the policies that need it unset load libgomp before sphlab. The effective values are read back
 from libgomp (``OMP_DISPLAY_ENV``). Writes ``DIR/bench_scaling.nc`` and ``DIR/bench_scaling.png``.
 A benchmark, not a test: the numbers depend on the machine and on its load.
@@ -34,9 +35,11 @@ from sphlab.provenance import provenance_attrs
 SIZES_2D = (1e4, 3e4, 1e5, 3e5, 1e6)
 SIZES_3D = (2e4, 1e5, 2e5)
 O_N_TOLERANCE = 0.25
+ROUNDS = 8  # turns of the side-by-side timing of a series (the largest size advances 8 steps per turn)
 # name -> (environment overrides, load libgomp before sphlab so sphlab's default cannot apply)
 POLICIES: dict[str, tuple[dict[str, str], bool]] = {
-    "package_default": ({}, False),                                    # sphlab sets GOMP_SPINCOUNT=10000
+    "package_default": ({}, False),                                    # sphlab sets GOMP_SPINCOUNT=300
+    "spin_10000": ({"GOMP_SPINCOUNT": "10000"}, False),                # the package default until 2026-12-17
     "passive": ({"OMP_WAIT_POLICY": "PASSIVE"}, True),                 # libgomp: spin count 0
     "libgomp_default": ({}, True),                                     # libgomp: spin count 300000
     "passive_env_only": ({"OMP_WAIT_POLICY": "PASSIVE"}, False),       # as a user sets it with sphlab
@@ -64,7 +67,8 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_3d: Sequence[float], threads:
             for t in threads:
                 key = f"{name}/N{target:.0e}/t{t}"
                 variants[key] = (scene, t, 1)
-                steps[key] = repeats * bench.default_steps(int(target), quick)
+                # at least ROUNDS chunks for the largest size: its steps are long, the drift seconds
+                steps[key] = max(repeats * bench.default_steps(int(target), quick), 0 if quick else ROUNDS * bench.CHUNK_STEPS)
         idle = wait_idle(max(threads) - 0.3, wait)
         rounds = max(1, min(steps.values()) // (5 if quick else bench.CHUNK_STEPS))
         for rec in bench.time_side_by_side(variants, steps, rounds).values():
@@ -115,19 +119,6 @@ def wait_idle(need: float, timeout: float) -> float:
     return idle
 
 
-def worker(spec: dict[str, Any]) -> None:
-    """Subprocess side of the shared-machine check: time unloaded, then with a busy core; print JSON."""
-    scene = scene_for(spec["scene"], spec["size"])
-    out: dict[str, list[dict[str, Any]]] = {"unloaded": [], "loaded": []}
-    for _ in range(spec["repeats"]):
-        idle = wait_idle(spec["threads"] - 0.3, spec["wait"])
-        out["unloaded"].append({**bench.time_case(scene, spec["threads"], spec["steps"], 2), "idle_cpus": idle})
-        with busy_core():
-            idle = idle_cpus()
-            out["loaded"].append({**bench.time_case(scene, spec["threads"], spec["steps"], 2), "idle_cpus": idle})
-    print("RESULT " + json.dumps({k: min(v, key=lambda r: r["wall_time"]) for k, v in out.items()}))
-
-
 def policy_env(name: str) -> dict[str, str]:
     """This process's environment with the wait-policy variables controlled for ``name``."""
     env = {k: v for k, v in os.environ.items() if k not in ("GOMP_SPINCOUNT", "OMP_WAIT_POLICY", "OMP_NUM_THREADS")}
@@ -135,24 +126,37 @@ def policy_env(name: str) -> dict[str, str]:
 
 
 def shared_machine(size: float, steps: int, threads: int, repeats: int, wait: float = 0.0) -> list[dict[str, Any]]:
-    """Slowdown with the other core busy, for every policy (each in a fresh subprocess)."""
-    spec = {"scene": "dambreak_2d", "size": size, "steps": steps, "threads": threads, "repeats": repeats, "wait": wait}
+    """Slowdown with the other core busy, for every policy. Each policy runs in its own persistent
+    subprocess (libgomp reads the policy once, when it loads), and all are advanced side by side
+    (:func:`sphlab.bench_levers.side_by_side_runs`, 2 x ``repeats`` x ``steps`` steps each in 8
+    turns), first with the other core idle, then with a CPU-burning process on it, so the host's
+    drift cancels between policies."""
+    from sphlab import _engine
+    from sphlab.bench_levers import side_by_side_runs
+
+    names = list(POLICIES)
+    spec = {"extension": _engine.__file__, "resolution": bench.nearest(bench.dambreak_count, size), "inviscid": False,
+            "physics": {}, "dim": 2, "threads": [threads], "warmup": 2}
+    specs = {n: {**spec, "variant": n} for n in names}
+    envs = {n: policy_env(n) for n in names}
+    preambles = {n: "import ctypes; ctypes.CDLL('libgomp.so.1'); " if POLICIES[n][1] else "" for n in names}
+    total = 2 * steps * repeats
+    chunk = max(5, total // 8)
+    idle = wait_idle(threads - 0.3, wait)
+    unloaded, _ = side_by_side_runs(names, specs, [threads], total, chunk, envs, preambles)
+    with busy_core():
+        idle_loaded = idle_cpus()
+        loaded, _ = side_by_side_runs(names, specs, [threads], total, chunk, envs, preambles)
     records = []
-    for name, (_, preload) in POLICIES.items():
-        code = ("import ctypes; ctypes.CDLL('libgomp.so.1'); " if preload else "") + \
-            f"from sphlab.bench_scaling import worker; worker({spec!r})"
-        r = subprocess.run([sys.executable, "-c", code], env=policy_env(name), capture_output=True, text=True,
-                           timeout=1800)
-        if r.returncode != 0:
-            raise RuntimeError(f"policy {name}: worker failed:\n{r.stderr[-2000:]}")
-        res = json.loads(r.stdout.split("RESULT ", 1)[1])
-        spin = re.findall(r"GOMP_SPINCOUNT = '(\d+)'", r.stderr)
+    for name in names:
+        quiet, busy = unloaded[name][str(threads)], loaded[name][str(threads)]
+        spin = re.findall(r"GOMP_SPINCOUNT = '(\d+)'", unloaded[name]["stderr"])
+        preload = POLICIES[name][1]
         rec = {"policy": name, "effective_spincount": int(spin[0]) if spin else -1,
                "env": json.dumps(POLICIES[name][0]), "preloaded_libgomp": int(preload),
-               "particles": res["unloaded"]["particles"], "threads": threads, "steps": res["unloaded"]["steps"],
-               "unloaded_wall_time": res["unloaded"]["wall_time"], "loaded_wall_time": res["loaded"]["wall_time"],
-               "load_1min": res["unloaded"]["load_1min"], "idle_cpus_unloaded": res["unloaded"]["idle_cpus"],
-               "idle_cpus_loaded": res["loaded"]["idle_cpus"]}
+               "particles": quiet["particles"], "threads": threads, "steps": quiet["steps"],
+               "unloaded_wall_time": quiet["wall_time"], "loaded_wall_time": busy["wall_time"],
+               "load_1min": quiet["load_1min"], "idle_cpus_unloaded": idle, "idle_cpus_loaded": idle_loaded}
         rec["slowdown"] = rec["loaded_wall_time"] / rec["unloaded_wall_time"]
         print(f"  {name}: spin {rec['effective_spincount']}: unloaded {rec['unloaded_wall_time']:.3f} s "
               f"({rec['idle_cpus_unloaded']:.2f} CPUs idle before), loaded {rec['loaded_wall_time']:.3f} s, "

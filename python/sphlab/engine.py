@@ -7,16 +7,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sphlab import GOMP_SPINCOUNT_DEFAULT
 from sphlab.errors import SceneError
 from sphlab.open_boundaries import buffer_box, inflow_particles
 from sphlab.scene import (ArtificialViscosity, ConstantVelocity, ElevationProbes, Inlet, LaminarViscosity, LayerForce,
                           Oscillation, PointProbes, Rotation, Scene, SPSViscosity, TabulatedMotion, face_axis)
 
 # libgomp's default spin-wait (300k spins) collapses throughput when another process holds a
-# core, while a passive wait costs ~0.1 ms per parallel region on this VM. A short spin is the
-# measured compromise (README, "Threads on a shared machine"). Must precede the engine import.
+# core, while a passive wait costs up to 2x on small scenes (a futex wake per barrier). A short
+# spin is the measured compromise (README, "Threads on a shared machine"). Must precede the
+# engine import.
 if "OMP_WAIT_POLICY" not in os.environ:  # an explicit wait policy is the user's choice
-    os.environ.setdefault("GOMP_SPINCOUNT", "10000")
+    os.environ.setdefault("GOMP_SPINCOUNT", GOMP_SPINCOUNT_DEFAULT)
 
 from sphlab import _engine  # noqa: E402
 
