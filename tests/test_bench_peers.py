@@ -129,3 +129,14 @@ def test_scaling_quick_controls_the_wait_policy(scaling_quick):
     assert spin["passive_env_only"] == 0  # an explicit OMP_WAIT_POLICY is respected (no spin-count default)
     assert (ds["policy_slowdown"] > 0).all() and (ds["policy_unloaded_wall_time"] > 0).all()
     assert ((ds["policy_idle_cpus_unloaded"] >= 0) & (ds["policy_idle_cpus_unloaded"] <= os.cpu_count() + 0.01)).all()
+
+
+def test_spin_survey_sets_each_spin_count(capsys):
+    """--spin-survey: each spin count reaches libgomp in its own process (read back from
+    OMP_DISPLAY_ENV), timed unloaded and with the other core busy."""
+    found = bench_scaling.spin_survey(["0", "300"], [1e3], repeats=1, steps=5)
+    assert [r["effective_spincount"] for r in found["0"] + found["300"]] == [0, 300]
+    for r in found["0"] + found["300"]:
+        assert r["unloaded_wall_time"] > 0 and r["loaded_wall_time"] > 0 and r["steps"] >= 10
+    table = capsys.readouterr().out
+    assert "| 0 |" in table and "| 300 |" in table

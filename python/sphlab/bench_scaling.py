@@ -119,13 +119,34 @@ def wait_idle(need: float, timeout: float) -> float:
     return idle
 
 
-def policy_env(name: str) -> dict[str, str]:
+def policy_env(name: str, policies: dict[str, tuple[dict[str, str], bool]] | None = None) -> dict[str, str]:
     """This process's environment with the wait-policy variables controlled for ``name``."""
     env = {k: v for k, v in os.environ.items() if k not in ("GOMP_SPINCOUNT", "OMP_WAIT_POLICY", "OMP_NUM_THREADS")}
-    return {**env, **POLICIES[name][0], "OMP_DISPLAY_ENV": "VERBOSE"}
+    return {**env, **(POLICIES if policies is None else policies)[name][0], "OMP_DISPLAY_ENV": "VERBOSE"}
 
 
-def shared_machine(size: float, steps: int, threads: int, repeats: int, wait: float = 0.0) -> list[dict[str, Any]]:
+def spin_survey(spin_counts: Sequence[str], sizes: Sequence[float], threads: int = 2, repeats: int = 2,
+                steps: int | None = None) -> dict[str, list[dict[str, Any]]]:
+    """``--spin-survey``: the policy check for a list of GOMP_SPINCOUNT values at each size
+    (``steps``: per repeat, default :func:`sphlab.bench.default_steps`); prints the unloaded /
+    loaded wall times (the table behind the package's default) and returns the records per count."""
+    policies = {f"spin_{c}": ({"GOMP_SPINCOUNT": c}, False) for c in spin_counts}
+    found: dict[str, list[dict[str, Any]]] = {c: [] for c in spin_counts}
+    for size in sizes:
+        records = shared_machine(size, steps or bench.default_steps(int(size), False), threads, repeats,
+                                 policies=policies)
+        for c, rec in zip(spin_counts, records):
+            found[c].append(rec)
+    print("| GOMP_SPINCOUNT | " + " | ".join(f"N = {r['particles']}, {r['steps']} steps" for r in found[spin_counts[0]])
+          + " |\n|---|" + "---|" * len(sizes))
+    for c in spin_counts:
+        print(f"| {c} | " + " | ".join(f"{r['unloaded_wall_time']:.3f} / {r['loaded_wall_time']:.3f} s" for r in found[c])
+              + " |")
+    return found
+
+
+def shared_machine(size: float, steps: int, threads: int, repeats: int, wait: float = 0.0,
+                   policies: dict[str, tuple[dict[str, str], bool]] | None = None) -> list[dict[str, Any]]:
     """Slowdown with the other core busy, for every policy. Each policy runs in its own persistent
     subprocess (libgomp reads the policy once, when it loads), and all are advanced side by side
     (:func:`sphlab.bench_levers.side_by_side_runs`, 2 x ``repeats`` x ``steps`` steps each in 8
@@ -134,12 +155,13 @@ def shared_machine(size: float, steps: int, threads: int, repeats: int, wait: fl
     from sphlab import _engine
     from sphlab.bench_levers import side_by_side_runs
 
-    names = list(POLICIES)
+    policies = POLICIES if policies is None else policies
+    names = list(policies)
     spec = {"extension": _engine.__file__, "resolution": bench.nearest(bench.dambreak_count, size), "inviscid": False,
             "physics": {}, "dim": 2, "threads": [threads], "warmup": 2}
     specs = {n: {**spec, "variant": n} for n in names}
-    envs = {n: policy_env(n) for n in names}
-    preambles = {n: "import ctypes; ctypes.CDLL('libgomp.so.1'); " if POLICIES[n][1] else "" for n in names}
+    envs = {n: policy_env(n, policies) for n in names}
+    preambles = {n: "import ctypes; ctypes.CDLL('libgomp.so.1'); " if policies[n][1] else "" for n in names}
     total = 2 * steps * repeats
     chunk = max(5, total // 8)
     idle = wait_idle(threads - 0.3, wait)
@@ -151,9 +173,9 @@ def shared_machine(size: float, steps: int, threads: int, repeats: int, wait: fl
     for name in names:
         quiet, busy = unloaded[name][str(threads)], loaded[name][str(threads)]
         spin = re.findall(r"GOMP_SPINCOUNT = '(\d+)'", unloaded[name]["stderr"])
-        preload = POLICIES[name][1]
+        preload = policies[name][1]
         rec = {"policy": name, "effective_spincount": int(spin[0]) if spin else -1,
-               "env": json.dumps(POLICIES[name][0]), "preloaded_libgomp": int(preload),
+               "env": json.dumps(policies[name][0]), "preloaded_libgomp": int(preload),
                "particles": quiet["particles"], "threads": threads, "steps": quiet["steps"],
                "unloaded_wall_time": quiet["wall_time"], "loaded_wall_time": busy["wall_time"],
                "load_1min": quiet["load_1min"], "idle_cpus_unloaded": idle, "idle_cpus_loaded": idle_loaded}
@@ -242,7 +264,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--wait-idle", type=float, default=None,
                     help="before each timed (unloaded) run, wait up to this many s for enough idle CPUs (default 30; "
                          "0 with --quick)")
+    ap.add_argument("--spin-survey", default=None, metavar="COUNTS",
+                    help="only survey these GOMP_SPINCOUNT values (e.g. 0,100,300,1000,3000,10000), unloaded and with "
+                         "the other core busy, at --survey-sizes; prints a table")
+    ap.add_argument("--survey-sizes", default="1e3,1e4,1e5", help="dam-break sizes of --spin-survey")
     args = ap.parse_args(argv)
+    if args.spin_survey:
+        spin_survey(args.spin_survey.split(","), parse_sizes(args.survey_sizes, ()), repeats=args.repeats or 2)
+        return 0
     sizes_2d = parse_sizes(args.sizes_2d, (1e3, 2e3) if args.quick else SIZES_2D)
     sizes_3d = parse_sizes(args.sizes_3d, (1e3,) if args.quick else SIZES_3D)
     threads = [int(t) for t in args.threads.split(",")]
