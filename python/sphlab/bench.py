@@ -20,11 +20,8 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import gc
 import math
 import os
-import resource
-import threading
 import time
 import warnings
 from pathlib import Path
@@ -34,14 +31,14 @@ import numpy as np
 import xarray as xr
 
 from sphlab import geometry
-from sphlab.engine import build_simulation  # sets GOMP_SPINCOUNT before the engine loads
+from sphlab.bench_timing import (PHASES, TimedVariant, run_concurrently, run_steps, time_case,  # noqa: F401
+                                 time_full_run, time_side_by_side)
 from sphlab import _engine
 from sphlab.io import write_dataset
 from sphlab.provenance import provenance_attrs
 from sphlab.scene import ArtificialViscosity, Domain, Fluid, Output, Physics, Scene, SoundSpeed, Wall
 from sphlab.studies import dambreak
 
-PHASES = ("sort", "interaction", "integration", "probes", "open_boundaries")
 H_FACTOR = 1.3
 LAYERS = geometry.wall_layers(1.0, H_FACTOR)  # boundary layers at h/dx = 1.3
 G = 9.81
@@ -141,27 +138,6 @@ def dualsphysics_scene(particle_spacing: float = DUALSPHYSICS["particle_spacing"
         walls=[Wall(geometry.tank_walls((0.0, 0.0), (length, tank_height), dp, layers, open_top=True), name="tank")],
         hydrostatic_surface=height, output=Output(diagnostics_interval=min(0.01, end_time)),
         parameters={"matches": d["case"], "particle_spacing": dp, "wall_layers": layers})
-
-
-def time_full_run(scene: Scene, threads: int) -> dict[str, Any]:
-    """Build a fresh simulation and time it from t = 0 to the scene's end time (all its steps)."""
-    gc.collect()
-    load = os.getloadavg()[0]
-    sim = build_simulation(scene, threads).simulation
-    before = sim.timings()
-    cpu0 = _cpu_seconds()
-    start = time.perf_counter()
-    sim.advance(scene.end_time)
-    wall = time.perf_counter() - start
-    cpu = _cpu_seconds() - cpu0
-    after = sim.timings()
-    n, steps = len(sim.fields()["position"]), sim.step
-    del sim
-    gc.collect()
-    return {"particles": n, "fluid_particles": sum(len(f.points) for f in scene.fluids), "threads": threads,
-            "steps": steps, "wall_time": wall, "phase_time": [after[p] - before[p] for p in PHASES],
-            "particle_steps_per_s": n * steps / wall, "cost_ns": 1e9 * wall / (n * steps), "load_1min": load,
-            "cpu_share": cpu / (wall * threads), "simulated_time": scene.end_time}
 
 
 def dualsphysics_case(threads: Sequence[int], repeats: int, wait: float, quick: bool = False) -> list[dict[str, Any]]:
@@ -268,132 +244,6 @@ def mean_neighbours(scene: Scene) -> tuple[float, float]:
               2.0 * scene.smoothing_length)
     fluid = (np.count_nonzero(i < nf) + np.count_nonzero(j < nf)) / nf + 1.0
     return float(fluid), float(2.0 * len(i) / len(pts) + 1.0)
-
-
-def _rss_bytes() -> int:
-    """Current resident set size of this process."""
-    with open("/proc/self/statm") as fh:
-        return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
-
-
-def run_steps(sim: Any, k: int, guess: float) -> None:
-    """Advance ``sim`` by ``k`` steps (``guess``: the time step before the first one is known)."""
-    target = sim.step + k
-    while sim.step < target:  # a step is cut short only at t_end: aim half a step early
-        sim.advance(sim.time + (target - sim.step - 0.5) * (sim.time_step_limit()["dt"] or guess))
-
-
-def run_concurrently(jobs: Sequence[Callable[[], None]]) -> float:
-    """Run the jobs at once, one Python thread each (``advance`` releases the GIL, and each thread
-    keeps its own OpenMP thread count), and return the wall time until the last one finishes."""
-    start_together = threading.Barrier(len(jobs) + 1)
-    errors: list[BaseException] = []
-
-    def run(job: Callable[[], None]) -> None:
-        start_together.wait()
-        try:
-            job()
-        except BaseException as e:  # re-raised below, in the caller's thread
-            errors.append(e)
-
-    workers = [threading.Thread(target=run, args=(job,)) for job in jobs]
-    for w in workers:
-        w.start()
-    start_together.wait()
-    start = time.perf_counter()
-    for w in workers:
-        w.join()
-    wall = time.perf_counter() - start
-    if errors:
-        raise errors[0]
-    return wall
-
-
-class _Timed:
-    """One benchmark variant's simulations (``copies`` of them, 1 thread each, when copies > 1),
-    built and warmed up, and the wall time of their timed steps so far."""
-
-    def __init__(self, scene: Scene, threads: int, copies: int, warmup: int) -> None:
-        if copies > 1 and threads != 1:
-            raise ValueError(f"copies = {copies} runs 1-thread simulations side by side: threads must be 1, "
-                             f"not {threads}")
-        gc.collect()
-        self.scene, self.threads, self.copies = scene, threads, copies
-        self.load, rss0 = os.getloadavg()[0], _rss_bytes()
-        self.sims = [build_simulation(scene, threads).simulation for _ in range(copies)]
-        self.guess = scene.physics.courant * scene.smoothing_length / scene.physics.sound_speed_value  # before step 1
-        for sim in self.sims:
-            run_steps(sim, warmup, self.guess)
-        self.rss = (_rss_bytes() - rss0) / copies
-        self.before, self.first_step = self.sims[0].timings(), self.sims[0].step
-        self.wall = self.cpu = 0.0
-
-    def advance(self, steps: int) -> None:
-        """Time ``steps`` more steps (of every copy at once)."""
-        cpu0 = _cpu_seconds()
-        if self.copies == 1:
-            start = time.perf_counter()
-            run_steps(self.sims[0], steps, self.guess)
-            self.wall += time.perf_counter() - start
-        else:
-            self.wall += run_concurrently([lambda s=s: run_steps(s, steps, self.guess) for s in self.sims])
-        self.cpu += _cpu_seconds() - cpu0
-
-    def record(self) -> dict[str, Any]:
-        """The timed steps so far as a benchmark record; frees the simulations."""
-        sim, after = self.sims[0], self.sims[0].timings()
-        n, done, wall, copies = len(sim.fields()["position"]), sim.step - self.first_step, self.wall, self.copies
-        cores = self.threads * copies
-        self.sims.clear()
-        gc.collect()
-        return {"particles": n, "fluid_particles": sum(len(f.points) for f in self.scene.fluids), "threads": cores,
-                "steps": done, "wall_time": wall, "phase_time": [after[p] - self.before[p] for p in PHASES],
-                "particle_steps_per_s": copies * n * done / wall, "cost_ns": 1e9 * wall / (copies * n * done),
-                "peak_rss_per_particle": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0 / n,
-                "rss_increase_per_particle": self.rss / n, "integrator": self.scene.physics.integrator,
-                "load_1min": self.load, "cpu_share": self.cpu / (wall * cores)}
-
-
-def time_case(scene: Scene, threads: int, steps: int, warmup: int, copies: int = 1) -> dict[str, Any]:
-    """Build a fresh simulation, take ``warmup`` steps, then time at least ``steps`` steps.
-
-    ``copies`` > 1 (with ``threads`` = 1): that many independent 1-thread simulations of the scene
-    timed at once, each on its own core: what the machine gives work that needs no communication,
-    the ceiling of a ``copies``-thread speed-up (shared caches, memory bandwidth and a shared host
-    lower it below ``copies``). The record's ``threads`` is then the number of cores in use.
-    """
-    timed = _Timed(scene, threads, copies, warmup)
-    timed.advance(steps)
-    return timed.record()
-
-
-def time_side_by_side(variants: dict[str, tuple[Scene, int, int]], steps: int | dict[str, int],
-                      rounds: int) -> dict[str, dict[str, Any]]:
-    """Time ``steps`` steps (one count, or one per variant) of each variant (scene, threads, copies),
-    all built and warmed up first, then advanced in turn over ``rounds`` rounds, each variant a
-    ``1/rounds`` share of its steps per round, so the shared host's drift (20-40 % over seconds on
-    some days) hits them alike and their ratios (speed-ups, physics costs, cost against N) hold
-    within a run. Each ``advance`` of a lazily sorted scene starts with a sort: chunks of several steps."""
-    total = steps if isinstance(steps, dict) else dict.fromkeys(variants, steps)
-    timed = {key: _Timed(scene, threads, copies, max(2, total[key] // 10))
-             for key, (scene, threads, copies) in variants.items()}
-    for k in range(rounds):
-        for key, t in timed.items():
-            share = total[key] * (k + 1) // rounds - total[key] * k // rounds
-            if share:
-                t.advance(share)
-    records = {}
-    for key, t in timed.items():
-        records[key] = t.record()
-        r = records[key]
-        print(f"  {key}: N={r['particles']} threads={r['threads']} {r['wall_time']:.3f} s", flush=True)
-    return records
-
-
-def _cpu_seconds() -> float:
-    """User + system CPU time of this process (all its threads) so far."""
-    r = resource.getrusage(resource.RUSAGE_SELF)
-    return r.ru_utime + r.ru_stime
 
 
 def _side_by_side(variants: dict[str, tuple[Scene, int, int]], steps: int, quick: bool, repeats: int,

@@ -253,7 +253,7 @@ def chunk_worker(spec: dict[str, Any]) -> None:
     else:
         scene = bench.dambreak_scene(spec["resolution"], "verlet", spec["inviscid"])
     scene = with_physics(scene, spec.get("physics", {}))
-    timed = {t: bench._Timed(scene, t, 1, spec["warmup"]) for t in spec["threads"]}
+    timed = {t: bench.TimedVariant(scene, t, 1, spec["warmup"]) for t in spec["threads"]}
     print("READY", flush=True)
     for line in sys.stdin:
         if not line.strip():
