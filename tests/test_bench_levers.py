@@ -63,13 +63,13 @@ def test_interleaved_thread_counts_side_by_side():
 def test_side_by_side_builds_advance_in_turn():
     """--side-by-side: one persistent worker per variant (here the installed extension for both a
     build and a scene variant), every one advanced the same chunks, the walls the sum of them."""
-    from sphlab import _engine, bench
+    from sphlab import _engine, bench, bench_processes
 
     ext = _engine.__file__
     r = bench.nearest(bench.dambreak_count, 1e3)
     specs = {n: {"variant": n, "extension": ext, "resolution": r, "inviscid": n == "inviscid", "physics": {},
                  "dim": 2, "threads": [1, 2], "warmup": 2} for n in ("default", "inviscid")}
-    results, chunks = bl.side_by_side_runs(["default", "inviscid"], specs, [1, 2], steps=25, chunk_steps=10)
+    results, chunks = bench_processes.side_by_side_runs(["default", "inviscid"], specs, [1, 2], steps=25, chunk_steps=10)
     for n in ("default", "inviscid"):
         assert [(c["threads"], c["steps"]) for c in chunks[n]] == [(1, 10), (2, 10), (1, 10), (2, 10), (1, 5), (2, 5)]
         for t in ("1", "2"):

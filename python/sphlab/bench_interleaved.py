@@ -23,7 +23,8 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from sphlab import bench, bench_peers
-from sphlab.bench_levers import VARIANTS, with_physics
+from sphlab.bench_levers import VARIANTS
+from sphlab.bench_processes import with_physics
 from sphlab.engine import build_simulation
 from sphlab.scene import Scene
 

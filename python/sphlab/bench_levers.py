@@ -23,7 +23,6 @@ interaction loop. Writes ``DIR/bench/levers.{json,md}``. A benchmark, not a test
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import hashlib
 import json
 import os
@@ -35,6 +34,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
+
+from sphlab.bench_processes import load_engine, side_by_side_runs, with_physics
 
 # The source tree the variants are built from: the working directory (make runs in the checkout),
 # else the tree this file lies in when imported from a checkout.
@@ -97,7 +98,6 @@ NOT_TRIED = [
      "(dispatch table), the pair term is an inlined lambda, scratch arrays are reused; nothing to measure"),
 ]
 SCRATCH = Path("/tmp/sphlab_levers")
-SETTLE_S = 0.01  # pause before each side-by-side chunk (side_by_side_runs)
 ENGINE_SOURCES = ("engine", "CMakeLists.txt", "pyproject.toml")
 ACCURACY_VERSION = 2  # bump when accuracy_numbers changes (invalidates the cached results checks)
 
@@ -150,23 +150,6 @@ def build_variant(name: str, root: Path, scratch: Path) -> Path:
 # Worker (runs in a subprocess with one variant's extension)
 
 
-def load_engine(extension: str) -> Any:
-    """Load ``extension`` as sphlab._engine before anything imports the installed one."""
-    import importlib.util
-
-    import sphlab  # the package only: the engine is loaded below
-
-    if "OMP_WAIT_POLICY" not in os.environ:  # as sphlab.engine does, before libgomp loads
-        os.environ.setdefault("GOMP_SPINCOUNT", sphlab.GOMP_SPINCOUNT_DEFAULT)
-
-    spec = importlib.util.spec_from_file_location("sphlab._engine", extension)
-    mod = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
-    sys.modules["sphlab._engine"] = mod
-    spec.loader.exec_module(mod)  # type: ignore[union-attr]
-    sphlab._engine = mod  # type: ignore[attr-defined]
-    return mod
-
-
 def _digest(arrays: Sequence[Any]) -> str:
     import numpy as np
 
@@ -174,13 +157,6 @@ def _digest(arrays: Sequence[Any]) -> str:
     for a in arrays:
         h.update(np.ascontiguousarray(a).tobytes())
     return h.hexdigest()[:16]
-
-
-def with_physics(scene: Any, physics: dict[str, Any]) -> Any:
-    """``scene`` with the Physics fields in ``physics`` replaced (a scene variant)."""
-    if physics:
-        scene.physics = dataclasses.replace(scene.physics, **physics)
-    return scene
 
 
 def accuracy_numbers(state_file: str | None = None, physics: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -239,83 +215,6 @@ def worker(spec: dict[str, Any]) -> None:
                                                        "particle_steps_per_s", "load_1min", "cpu_share")}
                                   | {"idle_cpus": idle})
     print("RESULT " + json.dumps(out))
-
-
-def chunk_worker(spec: dict[str, Any]) -> None:
-    """Subprocess side of ``--side-by-side``: build the scene's simulation at every thread count,
-    warm them up, print READY, then for each line "THREADS STEPS" on stdin advance that
-    simulation STEPS steps and print its wall time; an empty line ends it."""
-    load_engine(spec["extension"])
-    from sphlab import bench
-
-    if spec.get("dim", 2) == 3:
-        scene = bench.dambreak_3d_scene(spec["resolution"], "verlet")
-    else:
-        scene = bench.dambreak_scene(spec["resolution"], "verlet", spec["inviscid"])
-    scene = with_physics(scene, spec.get("physics", {}))
-    timed = {t: bench.TimedVariant(scene, t, 1, spec["warmup"]) for t in spec["threads"]}
-    print("READY", flush=True)
-    for line in sys.stdin:
-        if not line.strip():
-            break
-        t, k = (int(x) for x in line.split())
-        before = timed[t].wall
-        timed[t].advance(k)
-        print(f"WALL {timed[t].wall - before!r}", flush=True)
-    records = {str(t): {k: v for k, v in timed[t].record().items()
-                        if k in ("particles", "threads", "steps", "wall_time", "phase_time", "particle_steps_per_s",
-                                 "load_1min", "cpu_share")} for t in spec["threads"]}
-    print("RESULT " + json.dumps(records), flush=True)
-
-
-def side_by_side_runs(names: Sequence[str], specs: dict[str, dict[str, Any]], threads: Sequence[int], steps: int,
-                      chunk_steps: int, envs: dict[str, dict[str, str]] | None = None,
-                      preambles: dict[str, str] | None = None, settle: float = SETTLE_S
-                      ) -> tuple[dict[str, dict[str, Any]], dict[str, list[dict[str, Any]]]]:
-    """Every variant's build in its own persistent process (:func:`chunk_worker`), all advanced in
-    turn ``chunk_steps`` steps at a time (the others wait, idle, on their pipes), so the host's
-    drift hits every build alike, as :mod:`sphlab.bench_interleaved` does for scene variants.
-    ``envs`` / ``preambles``: a variant's process environment and Python run before the worker
-    (the OpenMP wait policies of :mod:`sphlab.bench_scaling`); each result's ``stderr`` is that
-    process's standard error. ``settle``: seconds of pause before each chunk, so that the OpenMP
-    threads of the process before, still spinning at their last barrier (libgomp's default spins
-    about 300 000 times), do not take cycles from the next one's chunk."""
-    procs = {}
-    for n in names:
-        code = (preambles or {}).get(n, "") + f"from sphlab.bench_levers import chunk_worker; chunk_worker({specs[n]!r})"
-        procs[n] = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                    stderr=subprocess.PIPE, text=True, bufsize=1, env=(envs or {}).get(n))
-
-    def reply(n: str, tag: str) -> str:
-        line = procs[n].stdout.readline()  # type: ignore[union-attr]
-        if not line.startswith(tag):
-            procs[n].kill()
-            err = procs[n].communicate()[1]
-            raise RuntimeError(f"worker {n}: expected {tag}, got {line!r} (exit {procs[n].poll()}):\n{err[-3000:]}")
-        return line[len(tag):].strip()
-
-    for n in names:
-        reply(n, "READY")
-    chunks: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
-    done, turn = 0, 0
-    while done < steps:
-        k = min(chunk_steps, steps - done)
-        order = list(names[turn % len(names):]) + list(names[:turn % len(names)])  # rotate who goes first
-        for n in order:
-            for t in threads:
-                time.sleep(settle)
-                procs[n].stdin.write(f"{t} {k}\n")  # type: ignore[union-attr]
-                procs[n].stdin.flush()  # type: ignore[union-attr]
-                chunks[n].append({"threads": t, "steps": k, "wall_time": float(reply(n, "WALL"))})
-        done += k
-        turn += 1
-    results = {}
-    for n in names:
-        procs[n].stdin.write("\n")  # type: ignore[union-attr]
-        procs[n].stdin.flush()  # type: ignore[union-attr]
-        results[n] = json.loads(reply(n, "RESULT"))
-        results[n]["stderr"] = procs[n].communicate(timeout=60)[1]
-    return results, chunks
 
 
 def call_worker(spec: dict[str, Any]) -> dict[str, Any]:

@@ -149,11 +149,11 @@ def shared_machine(size: float, steps: int, threads: int, repeats: int, wait: fl
                    policies: dict[str, tuple[dict[str, str], bool]] | None = None) -> list[dict[str, Any]]:
     """Slowdown with the other core busy, for every policy. Each policy runs in its own persistent
     subprocess (libgomp reads the policy once, when it loads), and all are advanced side by side
-    (:func:`sphlab.bench_levers.side_by_side_runs`, 2 x ``repeats`` x ``steps`` steps each in 8
+    (:func:`sphlab.bench_processes.side_by_side_runs`, 2 x ``repeats`` x ``steps`` steps each in 8
     turns), first with the other core idle, then with a CPU-burning process on it, so the host's
     drift cancels between policies."""
     from sphlab import _engine
-    from sphlab.bench_levers import side_by_side_runs
+    from sphlab.bench_processes import side_by_side_runs
 
     policies = POLICIES if policies is None else policies
     names = list(policies)

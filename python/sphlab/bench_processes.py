@@ -1,0 +1,124 @@
+"""Benchmark variants in persistent worker processes, advanced side by side.
+
+A variant that cannot share a process with the others (another build of the engine, another
+OpenMP wait policy: libgomp reads it once, when it loads) runs in its own Python process, which
+builds its simulations, warms them up and then advances them chunk by chunk on request, while the
+others wait idle on their pipes; so the host's drift hits every variant alike, as
+:func:`sphlab.bench_timing.time_side_by_side` does within one process. Used by
+:mod:`sphlab.bench_levers` (``--side-by-side``) and :mod:`sphlab.bench_scaling` (wait policies).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import subprocess
+import sys
+import time
+from typing import Any, Sequence
+
+SETTLE_S = 0.01  # pause before each side-by-side chunk (side_by_side_runs)
+
+
+def load_engine(extension: str) -> Any:
+    """Load ``extension`` as sphlab._engine before anything imports the installed one."""
+    import importlib.util
+
+    import sphlab  # the package only: the engine is loaded below
+
+    if "OMP_WAIT_POLICY" not in os.environ:  # as sphlab.engine does, before libgomp loads
+        os.environ.setdefault("GOMP_SPINCOUNT", sphlab.GOMP_SPINCOUNT_DEFAULT)
+
+    spec = importlib.util.spec_from_file_location("sphlab._engine", extension)
+    mod = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+    sys.modules["sphlab._engine"] = mod
+    spec.loader.exec_module(mod)  # type: ignore[union-attr]
+    sphlab._engine = mod  # type: ignore[attr-defined]
+    return mod
+
+
+def with_physics(scene: Any, physics: dict[str, Any]) -> Any:
+    """``scene`` with the Physics fields in ``physics`` replaced (a scene variant)."""
+    if physics:
+        scene.physics = dataclasses.replace(scene.physics, **physics)
+    return scene
+
+
+def chunk_worker(spec: dict[str, Any]) -> None:
+    """Subprocess side of :func:`side_by_side_runs`: build the scene's simulation (the dam break of
+    :mod:`sphlab.bench`) at every thread count, warm them up, print READY, then for each line
+    "THREADS STEPS" on stdin advance that simulation STEPS steps and print its wall time; an empty
+    line ends it, with the records on a RESULT line."""
+    load_engine(spec["extension"])
+    from sphlab import bench  # after load_engine: the variant's engine, not the installed one
+    from sphlab.bench_timing import TimedVariant
+
+    if spec.get("dim", 2) == 3:
+        scene = bench.dambreak_3d_scene(spec["resolution"], "verlet")
+    else:
+        scene = bench.dambreak_scene(spec["resolution"], "verlet", spec["inviscid"])
+    scene = with_physics(scene, spec.get("physics", {}))
+    timed = {t: TimedVariant(scene, t, 1, spec["warmup"]) for t in spec["threads"]}
+    print("READY", flush=True)
+    for line in sys.stdin:
+        if not line.strip():
+            break
+        t, k = (int(x) for x in line.split())
+        before = timed[t].wall
+        timed[t].advance(k)
+        print(f"WALL {timed[t].wall - before!r}", flush=True)
+    records = {str(t): {k: v for k, v in timed[t].record().items()
+                        if k in ("particles", "threads", "steps", "wall_time", "phase_time", "particle_steps_per_s",
+                                 "load_1min", "cpu_share")} for t in spec["threads"]}
+    print("RESULT " + json.dumps(records), flush=True)
+
+
+def side_by_side_runs(names: Sequence[str], specs: dict[str, dict[str, Any]], threads: Sequence[int], steps: int,
+                      chunk_steps: int, envs: dict[str, dict[str, str]] | None = None,
+                      preambles: dict[str, str] | None = None, settle: float = SETTLE_S
+                      ) -> tuple[dict[str, dict[str, Any]], dict[str, list[dict[str, Any]]]]:
+    """Every variant's build in its own persistent process (:func:`chunk_worker`), all advanced in
+    turn ``chunk_steps`` steps at a time (the others wait, idle, on their pipes), so the host's
+    drift hits every build alike, as :mod:`sphlab.bench_interleaved` does for scene variants.
+    ``envs`` / ``preambles``: a variant's process environment and Python run before the worker
+    (the OpenMP wait policies of :mod:`sphlab.bench_scaling`); each result's ``stderr`` is that
+    process's standard error. ``settle``: seconds of pause before each chunk, so that the OpenMP
+    threads of the process before, still spinning at their last barrier (libgomp's default spins
+    about 300 000 times), do not take cycles from the next one's chunk."""
+    procs = {}
+    for n in names:
+        code = (preambles or {}).get(n, "") + f"from sphlab.bench_processes import chunk_worker; chunk_worker({specs[n]!r})"
+        procs[n] = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                    stderr=subprocess.PIPE, text=True, bufsize=1, env=(envs or {}).get(n))
+
+    def reply(n: str, tag: str) -> str:
+        line = procs[n].stdout.readline()  # type: ignore[union-attr]
+        if not line.startswith(tag):
+            procs[n].kill()
+            err = procs[n].communicate()[1]
+            raise RuntimeError(f"worker {n}: expected {tag}, got {line!r} (exit {procs[n].poll()}):\n{err[-3000:]}")
+        return line[len(tag):].strip()
+
+    for n in names:
+        reply(n, "READY")
+    chunks: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
+    done, turn = 0, 0
+    while done < steps:
+        k = min(chunk_steps, steps - done)
+        order = list(names[turn % len(names):]) + list(names[:turn % len(names)])  # rotate who goes first
+        for n in order:
+            for t in threads:
+                time.sleep(settle)
+                procs[n].stdin.write(f"{t} {k}\n")  # type: ignore[union-attr]
+                procs[n].stdin.flush()  # type: ignore[union-attr]
+                chunks[n].append({"threads": t, "steps": k, "wall_time": float(reply(n, "WALL"))})
+        done += k
+        turn += 1
+    results = {}
+    for n in names:
+        procs[n].stdin.write("\n")  # type: ignore[union-attr]
+        procs[n].stdin.flush()  # type: ignore[union-attr]
+        results[n] = json.loads(reply(n, "RESULT"))
+        results[n]["stderr"] = procs[n].communicate(timeout=60)[1]
+    return results, chunks
