@@ -8,7 +8,7 @@ chunk's wall time added to its variant's, so a drift hits them all alike. Every 
 starts from a sort, so a chunk should hold tens of steps (``--chunk-steps``). ``--side-by-side`` puts
 the thread counts in the same loop, which measures the parallel speed-up free of the drift
 (``--variants default --side-by-side``), next to the same number of 1-thread copies run at once:
-the machine's own ceiling for it (on this shared host 1.55-1.75 for two cores, not 2). A
+the machine's own ceiling for it (on this shared host 1.49-1.85 for two cores, not 2). A
 benchmark, not a test.
 """
 
@@ -25,6 +25,7 @@ from typing import Any, Sequence
 from sphlab import bench, bench_peers
 from sphlab.bench_levers import VARIANTS
 from sphlab.bench_processes import with_physics
+from sphlab.bench_timing import run_concurrently
 from sphlab.engine import build_simulation
 from sphlab.scene import Scene
 
@@ -73,7 +74,7 @@ def compare(names: Sequence[str], case: str, size: float, threads: int | Sequenc
                 group[0].advance(t)
                 wall[k] += time.perf_counter() - start
             else:
-                wall[k] += bench.run_concurrently([lambda s=s: s.advance(t) for s in group])
+                wall[k] += run_concurrently([lambda s=s: s.advance(t) for s in group])
     rows = []
     for (n, t, c), group, w in zip(runs, sims, wall):
         base = next(w0 for (n0, t0, c0), w0 in zip(runs, wall) if n0 == n and t0 == counts[0] and c0 == 1)
@@ -81,7 +82,7 @@ def compare(names: Sequence[str], case: str, size: float, threads: int | Sequenc
         rows.append({"variant": n, "case": case, "threads": t, "copies": c, "particles": len(sim.fields()["position"]),
                      "steps": int(sim.step), "sorts": int(sim.sort_count), "wall_time": w,
                      "ratio": w / wall[0], "speed_up": c * base / w,
-                     "parallel_efficiency": c * base / w * counts[0] / (t * c), "phase_time": sim.timings()})
+                     "parallel_efficiency": base / w * counts[0] / t, "phase_time": sim.timings()})  # per core
     return rows
 
 

@@ -506,6 +506,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"load average at start: {load0:.2f}", flush=True)
     runs: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
     results: dict[str, dict[str, Any]] = {}
+    spread: dict[str, float] = {}
     if args.side_by_side:
         specs = {n: {"variant": n, "extension": ext[n], "resolution": r, "inviscid": VARIANTS[n].inviscid,
                      "physics": dict(VARIANTS[n].physics), "dim": args.dim, "threads": threads, "warmup": warmup}
@@ -513,31 +514,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         results, runs = side_by_side_runs(names, specs, threads, args.steps * args.repeats, args.chunk_steps)
         for n in names:
             results[n].pop("stderr")
-        for n in names:
             print(f"  {n}: " + ", ".join(f"t{t} {results[n][str(t)]['wall_time']:.3f} s" for t in threads), flush=True)
-    for rep in range(0 if args.side_by_side else args.repeats):
-        order = names[rep % len(names):] + names[:rep % len(names)]  # rotate who goes first
-        for n in order:
-            spec = {"mode": "timing", "variant": n, "extension": ext[n], "resolution": r, "inviscid":
-                    VARIANTS[n].inviscid, "physics": dict(VARIANTS[n].physics), "dim": args.dim, "threads": threads, "steps": args.steps, "warmup": warmup,
-                    "wait": args.wait_idle}
-            res = call_worker(spec)
-            runs[n] += res["timings"]
-            print(f"  repeat {rep + 1} {n}: " + ", ".join(
-                f"t{x['threads']} {x['wall_time']:.3f} s (idle {x['idle_cpus']:.2f}, CPU share {x['cpu_share']:.2f})"
-                for x in res["timings"]), flush=True)
-    for n in names if not args.side_by_side else ():
-        results[n] = {}
-        for t in threads:
-            best = min((x for x in runs[n] if x["threads"] == t), key=lambda x: x["wall_time"])
-            results[n][str(t)] = dict(best)
+    else:
+        for rep in range(args.repeats):
+            order = names[rep % len(names):] + names[:rep % len(names)]  # rotate who goes first
+            for n in order:
+                spec = {"mode": "timing", "variant": n, "extension": ext[n], "resolution": r, "inviscid":
+                        VARIANTS[n].inviscid, "physics": dict(VARIANTS[n].physics), "dim": args.dim, "threads": threads,
+                        "steps": args.steps, "warmup": warmup, "wait": args.wait_idle}
+                res = call_worker(spec)
+                runs[n] += res["timings"]
+                print(f"  repeat {rep + 1} {n}: " + ", ".join(
+                    f"t{x['threads']} {x['wall_time']:.3f} s (idle {x['idle_cpus']:.2f}, CPU share {x['cpu_share']:.2f})"
+                    for x in res["timings"]), flush=True)
+        for n in names:
+            results[n] = {str(t): dict(min((x for x in runs[n] if x["threads"] == t), key=lambda x: x["wall_time"]))
+                          for t in threads}
+        spread = {str(t): max(x["wall_time"] for x in runs["default"] if x["threads"] == t)
+                  / min(x["wall_time"] for x in runs["default"] if x["threads"] == t) for t in threads}
     for n in names:
         for t in threads:
             results[n][str(t)]["ratio"] = results[n][str(t)]["wall_time"] / results["default"][str(t)]["wall_time"]
     accuracy = {} if args.no_accuracy else accuracy_checks(names, ext, args.scratch)
-    spread = {} if args.side_by_side else {
-        str(t): max(x["wall_time"] for x in runs["default"] if x["threads"] == t)
-        / min(x["wall_time"] for x in runs["default"] if x["threads"] == t) for t in threads}
     report = {"command": "python -m sphlab.bench_levers " + " ".join(argv if argv is not None else sys.argv[1:]),
               "particles": results["default"][str(threads[0])]["particles"], "dim": args.dim, "steps": args.steps, "warmup": warmup,
               "repeats": args.repeats, "side_by_side": args.side_by_side, "chunk_steps": args.chunk_steps,
