@@ -18,7 +18,11 @@ if(NOT Eigen3_FOUND)
 endif()
 message(STATUS "Eigen3 ${Eigen3_VERSION} from ${Eigen3_DIR}")
 
-set(SPHLAB_OPT_FLAGS -O3)
+# -fno-math-errno: sqrt need not set errno; -fno-trapping-math: floating-point operations raise
+# no traps (the engine enables none and tests values, not flags), so a division under a condition
+# may be evaluated in every vector lane and selected. Both let GCC vectorise the pair terms
+# (solver/half_pair_batch.hpp); every operation still rounds as IEEE says: results are unchanged.
+set(SPHLAB_OPT_FLAGS -O3 -fno-math-errno -fno-trapping-math)
 # Extra flags for benchmark build variants only (python -m sphlab.bench_levers), e.g.
 # "-march=native" or "-DSPHLAB_INTERACTION_SCHEDULE=1"; empty (the default) builds the release engine.
 set(SPHLAB_EXTRA_FLAGS "" CACHE STRING "extra compiler flags of a benchmark build variant (default: none)")

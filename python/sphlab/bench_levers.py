@@ -54,8 +54,12 @@ class Variant:
 
 VARIANTS: dict[str, Variant] = {
     "default": Variant("-", "release engine: -O3, portable x86-64, half-pair loop over coloured cells (gather "
-                            "loop for open boundaries, symmetry planes, SPS), P/rho^2 pre-pass, particles "
+                            "loop for open boundaries, symmetry planes, SPS), each particle's neighbours collected "
+                            "into a batch whose pair terms are vectorised (SSE2, and AVX2 where the CPU has it, chosen "
+                            "at run time), P/rho^2 pre-pass, particles "
                             "permuted into cell order when a particle may have moved half the cells' skin"),
+    "baseline_isa_only": Variant("g", "the batched pair loop compiled for baseline x86-64 (SSE2) only, no AVX2 copy "
+                                      "(what a CPU without AVX2 runs)", "-DSPHLAB_VECTOR_DISPATCH=0"),
     "march_native": Variant("a", "-march=native (AVX-512 on this CPU) instead of portable x86-64", "-march=native"),
     "fast_math": Variant("b", "-ffast-math", "-ffast-math"),
     "cell_index_only": Variant("d", "particles stay in storage order, the cell list holds their indices (one "
@@ -89,11 +93,11 @@ VARIANTS: dict[str, Variant] = {
 }
 NOT_TRIED = [
     ("single-precision relative positions/velocities", "a large change (mixed-precision storage and kernels through "
-     "every equation, plus the Taylor-Green/dam-break error study the issue asks for), and the measurements say it "
-     "has little to win: the pair loop does not vectorise (scalar float arithmetic costs what double does on x86-64, "
-     "but for division and square root), dividing once per pair instead of in every term gained nothing (side by "
-     "side, 2-D 1e5: 0.993 / 1.013 at 1 / 2 threads), and the cost per particle-step is the same at 1e4 particles "
-     "(in cache) and 1e6 (1.00, make bench-engine), so halving the bytes moved would not show; not tried"),
+     "every equation, plus the Taylor-Green/dam-break error study the issue asks for). Measured before the pair "
+     "terms were vectorised: the scalar loop gained nothing from dividing once per pair instead of in every term "
+     "(side by side, 2-D 1e5: 0.993 / 1.013 at 1 / 2 threads), and the cost per particle-step is the same at 1e4 "
+     "particles (in cache) and 1e6 (1.00, make bench-engine), so halving the bytes moved would not show. With the "
+     "vectorised batch, float would double the pairs per AVX2 register: the next lever to measure; not tried"),
     ("std::function/virtual calls, allocation in the step", "already absent: one function pointer per pass "
      "(dispatch table), the pair term is an inlined lambda, scratch arrays are reused; nothing to measure"),
 ]
@@ -232,7 +236,7 @@ def call_worker(spec: dict[str, Any]) -> dict[str, Any]:
 def vec_report(build_dir: Path, out_file: Path) -> dict[str, Any]:
     """Recompile dispatch_2d.cpp (the 2-D interaction loops) with -fopt-info-vec-missed/-optimized (and
     -fno-lto, so that the vectoriser runs in this compile) and summarise the messages about
-    interaction.hpp and cell_list.hpp."""
+    interaction.hpp, half_pair_batch.hpp and cell_list.hpp."""
     import shutil
 
     ninja = shutil.which("ninja") or str(Path(sys.executable).parent / "ninja")
@@ -249,7 +253,7 @@ def vec_report(build_dir: Path, out_file: Path) -> dict[str, Any]:
     res = {}
     for kind in ("missed", "optimized"):
         r = subprocess.run(args + [f"-fopt-info-vec-{kind}"], capture_output=True, text=True, cwd=build_dir)
-        lines = [ln for ln in r.stderr.splitlines() if re.search(r"(interaction|cell_list)\.hpp:\d+", ln)]
+        lines = [ln for ln in r.stderr.splitlines() if re.search(r"(interaction|half_pair_batch|cell_list)\.hpp:\d+", ln)]
         res[kind] = lines
     out_file.parent.mkdir(parents=True, exist_ok=True)
     out_file.write_text("\n".join(f"[{k}] {ln}" for k, v in res.items() for ln in v) + "\n")
@@ -257,7 +261,7 @@ def vec_report(build_dir: Path, out_file: Path) -> dict[str, Any]:
     def by_line(lines: list[str]) -> dict[str, dict[str, int]]:
         agg: dict[str, dict[str, int]] = {}
         for ln in lines:
-            m = re.search(r"((?:interaction|cell_list)\.hpp:\d+):\d+: (?:missed|optimized): (.*)", ln)
+            m = re.search(r"((?:interaction|half_pair_batch|cell_list)\.hpp:\d+):\d+: (?:missed|optimized): (.*)", ln)
             if not m:
                 continue
             reason = re.sub(r"'[^']*'|_\d+|\d+", "#", m.group(2))[:140]

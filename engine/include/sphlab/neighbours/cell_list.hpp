@@ -206,7 +206,8 @@ public:
         const std::array<int, Dim> c = sorted_coordinates(k);
         std::array<int, Dim> cursor = c;
         Vec<Dim> shift = Vec<Dim>::Zero();
-        visit_axis<Dim - 1, false>(points[k], k, points, c, cursor, shift, false, f);
+        auto leaf = [&](std::uint32_t b, std::uint32_t e, const Vec<Dim>& s) { scan(points[k], points, b, e, s, f); };
+        visit_axis<Dim - 1, false>(k, c, cursor, shift, false, leaf);
     }
 
     // Calls f(j, dx, r2) for every stored point j with |x - x_j|^2 < support^2, where dx is the
@@ -217,7 +218,8 @@ public:
         for (int a = 0; a < Dim; ++a) c[a] = grid_.coordinate(x[a], a);
         std::array<int, Dim> cursor = c;  // the cell being visited; c stays the centre
         Vec<Dim> shift = Vec<Dim>::Zero();
-        visit_axis<Dim - 1, false>(x, 0, points, c, cursor, shift, false, f);
+        auto leaf = [&](std::uint32_t b, std::uint32_t e, const Vec<Dim>& s) { scan(x, points, b, e, s, f); };
+        visit_axis<Dim - 1, false>(0, c, cursor, shift, false, leaf);
     }
 
     // Half stencil: calls f(j, dx, r2) for the neighbours j of the stored point k that come
@@ -230,44 +232,63 @@ public:
         const std::array<int, Dim> c = sorted_coordinates(k);
         std::array<int, Dim> cursor = c;
         Vec<Dim> shift = Vec<Dim>::Zero();
-        visit_axis<Dim - 1, true>(points[k], k, points, c, cursor, shift, false, f);
+        auto leaf = [&](std::uint32_t b, std::uint32_t e, const Vec<Dim>& s) { scan(points[k], points, b, e, s, f); };
+        visit_axis<Dim - 1, true>(k, c, cursor, shift, false, leaf);
     }
+
+    // The half stencil of the stored point k as ranges of stored points: calls
+    // ranges(begin, end, shift) for each, where shift is the minimum-image shift to add to x_k,
+    // in the order for_each_forward_neighbour_of visits them (which scans exactly these ranges).
+    template <class G>
+    void for_each_forward_range_of(std::uint32_t k, G&& ranges) const {
+        static_assert(sizeof(G) > 0 && !SPHLAB_CELL_INDEX_ONLY, "the half stencil needs the points in cell order");
+        const std::array<int, Dim> c = sorted_coordinates(k);
+        std::array<int, Dim> cursor = c;
+        Vec<Dim> shift = Vec<Dim>::Zero();
+        visit_axis<Dim - 1, true>(k, c, cursor, shift, false, ranges);
+    }
+
+    // The squared search radius: a candidate j is a neighbour where |dx|^2 < support_squared().
+    Real support_squared() const { return support2_; }
 
 private:
     // The cell coordinates of the cell the stored point k was sorted into.
     std::array<int, Dim> sorted_coordinates(std::uint32_t k) const {
+        // (32-bit division, and none for the slowest axis: this runs once per point and search.)
         std::array<int, Dim> c;
-        std::size_t lin = sorted_cell_[k];
-        for (int a = 0; a < Dim; ++a) {
-            c[a] = static_cast<int>(lin % static_cast<std::size_t>(grid_.cells[a]));
-            lin /= static_cast<std::size_t>(grid_.cells[a]);
+        std::uint32_t lin = sorted_cell_[k];
+        for (int a = 0; a < Dim - 1; ++a) {
+            const std::uint32_t n = static_cast<std::uint32_t>(grid_.cells[a]);
+            c[a] = static_cast<int>(lin % n);
+            lin /= n;
         }
+        c[Dim - 1] = static_cast<int>(lin);
         return c;
     }
 
     // Recurses over the axes from the slowest down to axis 1; axis 0 is handled as a range. Half:
     // the half stencil of the stored point k (for_each_forward_neighbour_of); `ahead` says that a
-    // slower axis already stepped forward, so this axis takes all its offsets.
-    template <int Axis, bool Half, class F>
-    void visit_axis(const Vec<Dim>& x, std::uint32_t k, const std::vector<Vec<Dim>>& points,
-                    const std::array<int, Dim>& centre, std::array<int, Dim>& c, Vec<Dim>& shift, bool ahead,
-                    F& f) const {
+    // slower axis already stepped forward, so this axis takes all its offsets. Each range of stored
+    // points to scan goes to leaf(begin, end, shift).
+    template <int Axis, bool Half, class L>
+    void visit_axis(std::uint32_t k, const std::array<int, Dim>& centre, std::array<int, Dim>& c, Vec<Dim>& shift,
+                    bool ahead, L& leaf) const {
         if constexpr (Axis == 0) {
             if (!Half || ahead) {
-                visit_row(x, points, centre, c, shift, f);
+                visit_row(centre, c, shift, leaf);
                 return;
             }
             // The own row: the points stored after k in its cell and the R cells ahead in x.
             const int n = grid_.cells[0];
             const int hi = centre[0] + cells_per_support;
             c[0] = std::min(hi, n - 1);
-            scan(x, points, k + 1, cell_start_[grid_.linear(c) + 1], shift, f);
+            leaf(k + 1, cell_start_[grid_.linear(c) + 1], shift);
             if (grid_.periodic[0] && hi >= n) {
                 shift[0] = -grid_.extent[0];
                 c[0] = 0;
                 const std::uint32_t begin = cell_start_[grid_.linear(c)];
                 c[0] = hi - n;
-                scan(x, points, begin, cell_start_[grid_.linear(c) + 1], shift, f);
+                leaf(begin, cell_start_[grid_.linear(c) + 1], shift);
                 shift[0] = 0.0;
             }
             c[0] = centre[0];
@@ -283,16 +304,15 @@ private:
                 }
                 c[Axis] = m;
                 shift[Axis] = s;
-                visit_axis<Axis - 1, Half>(x, k, points, centre, c, shift, ahead || o > 0, f);
+                visit_axis<Axis - 1, Half>(k, centre, c, shift, ahead || o > 0, leaf);
             }
             c[Axis] = centre[Axis];
             shift[Axis] = 0.0;
         }
     }
 
-    template <class F>
-    void visit_row(const Vec<Dim>& x, const std::vector<Vec<Dim>>& points, const std::array<int, Dim>& centre,
-                   std::array<int, Dim>& c, Vec<Dim>& shift, F& f) const {
+    template <class L>
+    void visit_row(const std::array<int, Dim>& centre, std::array<int, Dim>& c, Vec<Dim>& shift, L& leaf) const {
         const int n = grid_.cells[0];
         const int lo = centre[0] - cells_per_support, hi = centre[0] + cells_per_support;
         if (!grid_.periodic[0] || (lo >= 0 && hi < n)) {
@@ -300,13 +320,13 @@ private:
             const std::uint32_t begin = cell_start_[grid_.linear(c)];
             c[0] = std::min(hi, n - 1);
             const std::uint32_t end = cell_start_[grid_.linear(c) + 1];
-            scan(x, points, begin, end, shift, f);
+            leaf(begin, end, shift);
         } else {
             for (int k = lo; k <= hi; ++k) {
                 c[0] = (k + n) % n;
                 shift[0] = (k < 0) ? grid_.extent[0] : (k >= n ? -grid_.extent[0] : 0.0);
                 const std::size_t cell = grid_.linear(c);
-                scan(x, points, cell_start_[cell], cell_start_[cell + 1], shift, f);
+                leaf(cell_start_[cell], cell_start_[cell + 1], shift);
             }
             shift[0] = 0.0;
         }

@@ -16,6 +16,8 @@
 #include <cstddef>
 #include <vector>
 
+#include "sphlab/core/vector_isa.hpp"
+#include "sphlab/solver/half_pair_batch.hpp"
 #include "sphlab/solver/interaction.hpp"
 
 #ifndef SPHLAB_HALF_PAIRS
@@ -78,6 +80,83 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     Real* sum = sums.data();
     const ColourTiles<Dim>& tiles = cells.tiles();
 
+    const Real support2 = cells.support_squared();
+    const PairFields<Dim> fields{vel->data(), rho, mass, pr2, kind};
+    // The pairs of the points of one tile: each point's half-stencil neighbours are collected into
+    // a batch (walls and bodies keep only fluid ones: they see only fluid), their terms evaluated
+    // together (half_pair_batch.hpp), then summed in pair order: i's terms here, j's straight to j.
+    const Real* points = pos.data()->data();
+    auto tile_pairs = [&](auto isa_tag, std::uint32_t tile) {
+        constexpr VectorIsa isa = decltype(isa_tag)::value;
+        HalfPairBatch<Dim, Kernel, F> batch;
+        tiles.for_each_point(tile, [&](std::uint32_t i) {
+            const bool fluid_i = is_fluid(kind[i]);
+            if (!fluid_i && !cells.any_flagged_around(i, has_fluid)) return;
+            PairOrigin<Dim> o;
+            o.velocity = vel[i];
+            o.density = rho[i];
+            o.mass = mass[i];
+            o.p_over_rho2 = pr2[i];
+            o.volume = o.mass / o.density;
+            o.fluid = fluid_i;
+            o.force = fluid_i || body[i] >= 0;
+            o.diffuse = fluid_i || prm.wall_density_diffusion;
+            Vec<Dim> acc_i = Vec<Dim>::Zero(), grad_c_i = Vec<Dim>::Zero();
+            Real drho_i = 0.0, visc_i = 0.0, divergence_i = 0.0;
+            auto flush = [&] {
+                batch.evaluate(kernel, pc, prm, o, fields);
+                for (int k = 0; k < batch.size; ++k) {
+                    const std::uint32_t j = static_cast<std::uint32_t>(batch.j[k]);
+                    const bool fluid_j = is_fluid(kind[j]);
+                    Real* sum_j = sum + static_cast<std::size_t>(j) * W;
+                    drho_i += batch.drho_i[k];
+                    sum_j[DRHO] += batch.drho_j[k];
+                    visc_i = std::max(visc_i, batch.rate[k]);
+                    sum_j[VISC] = std::max(sum_j[VISC], batch.rate[k]);
+                    if constexpr (F::density_diffusion) {
+                        if (o.diffuse && fluid_j) drho_i += batch.diffusion_i[k];
+                        if (fluid_i && (fluid_j || prm.wall_density_diffusion)) sum_j[DRHO] += batch.diffusion_j[k];
+                    }
+                    if (o.force)
+                        for (int d = 0; d < Dim; ++d) acc_i[d] += batch.acc_i[d][k];
+                    if (fluid_j || body[j] >= 0)
+                        for (int d = 0; d < Dim; ++d) sum_j[ACC + d] -= batch.acc_j[d][k];
+                    if constexpr (F::shifting) {
+                        if (fluid_i) {
+                            for (int d = 0; d < Dim; ++d) grad_c_i[d] += batch.grad_c_i[d][k];
+                            divergence_i -= batch.div_i[k];
+                        }
+                        if (fluid_j) {
+                            for (int d = 0; d < Dim; ++d) sum_j[GRAD_C + d] -= batch.grad_c_j[d][k];
+                            sum_j[DIV] -= batch.div_j[k];
+                        }
+                    }
+                }
+                batch.size = 0;
+            };
+            const Vec<Dim> x_i = pos[i];
+            cells.for_each_forward_range_of(i, [&](std::uint32_t begin, std::uint32_t end, const Vec<Dim>& shift) {
+                const Vec<Dim> xs = x_i + shift;
+                for (std::uint32_t q = begin; q < end;) {
+                    if constexpr (isa == VectorIsa::avx2 && Dim == 2)
+                        q = batch.collect_avx2(points, q, end, xs, support2, kind, fluid_i);
+                    else
+                        q = batch.collect(points, q, end, xs, support2, kind, fluid_i);
+                    if (q < end) flush();  // the batch filled up
+                }
+            });
+            flush();
+            Real* sum_i = sum + static_cast<std::size_t>(i) * W;
+            for (int d = 0; d < Dim; ++d) sum_i[ACC + d] += acc_i[d];
+            sum_i[DRHO] += drho_i;
+            sum_i[VISC] = std::max(sum_i[VISC], visc_i);
+            if constexpr (F::shifting) {
+                for (int d = 0; d < Dim; ++d) sum_i[GRAD_C + d] += grad_c_i[d];
+                sum_i[DIV] += divergence_i;
+            }
+        });
+    };
+
 #pragma omp parallel
     {
 #pragma omp for schedule(static)
@@ -92,72 +171,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
         for (std::size_t q = 0; q < tiles.colour_count(); ++q) {
             const std::ptrdiff_t first = tiles.colour_begin(q), last = tiles.colour_begin(q + 1);
 #pragma omp for schedule(dynamic, 1)
-            for (std::ptrdiff_t t = first; t < last; ++t) tiles.for_each_point(tiles.tile(t), [&](std::uint32_t i) {
-                const bool fluid_i = is_fluid(kind[i]);
-                if (!fluid_i && !cells.any_flagged_around(i, has_fluid)) return;
-                const bool force_i = fluid_i || body[i] >= 0;
-                const bool diffuse_i = fluid_i || prm.wall_density_diffusion;
-                const Vec<Dim> v_i = vel[i];
-                const Real rho_i = rho[i], m_i = mass[i], pr2_i = pr2[i];
-                const Real volume_i = m_i / rho_i;
-                // The terms of i are summed here and added once; those of j go straight to j.
-                Vec<Dim> acc_i = Vec<Dim>::Zero(), grad_c_i = Vec<Dim>::Zero();
-                Real drho_i = 0.0, visc_i = 0.0, divergence_i = 0.0;
-                cells.for_each_forward_neighbour_of(i, pos, [&](std::uint32_t j, const Vec<Dim>& dx, Real r2) {
-                    const bool fluid_j = is_fluid(kind[j]);
-                    if (!fluid_i && !fluid_j) return;  // walls and bodies see only fluid
-                    Real* sum_j = sum + static_cast<std::size_t>(j) * W;
-                    const Vec<Dim> grad_w = dx * kernel.gradient_factor(std::sqrt(r2));  // = -grad_j W_ji
-                    const Vec<Dim> u_ij = v_i - vel[j];
-                    const Real m_j = mass[j], rho_j = rho[j];
-                    const Real u_dot_x = u_ij.dot(dx);
-                    // Eq. 2.17 from both ends: u_ji . grad_j W_ji = u_ij . grad_i W_ij.
-                    const Real u_dot_g = u_ij.dot(grad_w);
-                    drho_i += m_j * u_dot_g;
-                    sum_j[DRHO] += m_i * u_dot_g;
-                    const Real rate = u_dot_x / (r2 + pc.eta2);
-                    visc_i = std::max(visc_i, rate);
-                    sum_j[VISC] = std::max(sum_j[VISC], rate);
-                    if constexpr (F::density_diffusion) {  // Eq. 2.37; x_ji . grad_j W_ji = x_ij . grad_i W_ij
-                        const Real x_dot_g = dx.dot(grad_w), hyd = prm.hydrostatic_density_gradient.dot(dx);
-                        if (diffuse_i && fluid_j)
-                            drho_i += density_diffusion_rate(pc.two_delta_h_c, m_j, rho_i, rho_j, hyd, x_dot_g, r2, pc.eta2);
-                        if (fluid_i && (fluid_j || prm.wall_density_diffusion))
-                            sum_j[DRHO] += density_diffusion_rate(pc.two_delta_h_c, m_i, rho_j, rho_i, -hyd, x_dot_g, r2, pc.eta2);
-                    }
-                    // Eq. 2.26 and 2.36 per unit neighbour mass: symmetric in i and j.
-                    Real s = pressure_term(1.0, pr2_i, pr2[j]);
-                    if constexpr (F::viscosity == ViscosityType::artificial)
-                        s += artificial_viscosity_term(pc.alpha_c_h, 1.0, rho_i, rho_j, u_dot_x, r2, pc.eta2);
-                    Vec<Dim> f = s * grad_w;
-                    if constexpr (F::viscosity == ViscosityType::laminar)  // Eq. 2.46, symmetric likewise
-                        f += laminar_viscosity_term(pc.four_nu, 1.0, rho_i, rho_j, dx.dot(grad_w), r2, pc.eta2) * u_ij;
-                    if (force_i) acc_i += m_j * f;
-                    if (fluid_j || body[j] >= 0)
-                        for (int d = 0; d < Dim; ++d) sum_j[ACC + d] -= m_i * f[d];
-                    if constexpr (F::shifting) {  // Skillen et al. (2013), Sun et al. (2017): see interaction.hpp
-                        const Real clump = anticlump_weight(kernel.value(std::sqrt(r2)) * pc.inv_w_dx,
-                                                            prm.shifting_anticlump);
-                        const Real x_dot_g = dx.dot(grad_w);
-                        if (fluid_i) {
-                            grad_c_i += (m_j / rho_j * clump) * grad_w;
-                            divergence_i -= m_j / rho_j * x_dot_g;
-                        }
-                        if (fluid_j) {
-                            for (int d = 0; d < Dim; ++d) sum_j[GRAD_C + d] -= volume_i * clump * grad_w[d];
-                            sum_j[DIV] -= volume_i * x_dot_g;
-                        }
-                    }
-                });
-                Real* sum_i = sum + static_cast<std::size_t>(i) * W;
-                for (int d = 0; d < Dim; ++d) sum_i[ACC + d] += acc_i[d];
-                sum_i[DRHO] += drho_i;
-                sum_i[VISC] = std::max(sum_i[VISC], visc_i);
-                if constexpr (F::shifting) {
-                    for (int d = 0; d < Dim; ++d) sum_i[GRAD_C + d] += grad_c_i[d];
-                    sum_i[DIV] += divergence_i;
-                }
-            });
+            for (std::ptrdiff_t t = first; t < last; ++t) run_vectorised(tile_pairs, tiles.tile(t));
         }
 #pragma omp for schedule(static)
         for (std::ptrdiff_t i = 0; i < n; ++i) {
