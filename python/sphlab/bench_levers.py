@@ -1,8 +1,9 @@
 """Engine levers one by one (issue "Levers to try"): ``python -m sphlab.bench_levers --out DIR``.
 
 Each lever is an engine build variant selected by a compiler flag or a preprocessor macro (the
-default build is the release engine; every macro's default is the current behaviour), or, for
-"unused physics costs nothing", a scene variant on the default build. Every variant's extension
+default build is the release engine; every macro's default is the current behaviour), or the
+engine of an earlier commit (``Variant.commit``: a lever that replaced code, against its past), or,
+for "unused physics costs nothing", a scene variant on the default build. Every variant's extension
 is built once with pip into its own scratch directory (``--scratch``, default
 ``/tmp/sphlab_levers/<variant>``; CMake option ``SPHLAB_EXTRA_FLAGS``, see engine/CMakeLists.txt)
 and reused while the engine sources and the flags are unchanged. Each measurement runs in a
@@ -50,6 +51,7 @@ class Variant:
     flags: str = ""   # SPHLAB_EXTRA_FLAGS of its build ("" = the release engine)
     inviscid: bool = False  # scene variant: no viscosity, no density diffusion (default build)
     physics: tuple[tuple[str, Any], ...] = ()  # scene variant: Physics fields replaced (default build)
+    commit: str = ""  # build variant: the engine of an earlier git commit (a lever measured against its past)
 
 
 VARIANTS: dict[str, Variant] = {
@@ -60,6 +62,8 @@ VARIANTS: dict[str, Variant] = {
                             "permuted into cell order when a particle may have moved half the cells' skin"),
     "baseline_isa_only": Variant("g", "the batched pair loop compiled for baseline x86-64 (SSE2) only, no AVX2 copy "
                                       "(what a CPU without AVX2 runs)", "-DSPHLAB_VECTOR_DISPATCH=0"),
+    "before_pair_batch": Variant("g", "the engine before the vectorised batch (commit f3e5150): each pair's terms "
+                                      "evaluated as the scan finds it, one pair at a time (scalar)", commit="f3e5150"),
     "march_native": Variant("a", "-march=native (AVX-512 on this CPU) instead of portable x86-64", "-march=native"),
     "fast_math": Variant("b", "-ffast-math", "-ffast-math"),
     "cell_index_only": Variant("d", "particles stay in storage order, the cell list holds their indices (one "
@@ -127,15 +131,27 @@ def extension_path(site: Path) -> Path | None:
     return found[0] if found else None
 
 
+def own_build(v: Variant) -> bool:
+    """Whether the variant runs its own engine build (else the default one, with a scene change)."""
+    return bool(v.flags or v.commit)
+
+
 def build_variant(name: str, root: Path, scratch: Path) -> Path:
     """The variant's extension, built with pip into scratch/<name>/site unless up to date."""
     v = VARIANTS[name]
-    key = f"{source_digest(root)}:{v.flags}"
+    key = f"commit {v.commit}:{v.flags}" if v.commit else f"{source_digest(root)}:{v.flags}"
     base = scratch / name
     site, stamp = base / "site", base / "stamp"
     if stamp.exists() and stamp.read_text() == key and extension_path(site):
         return extension_path(site)  # type: ignore[return-value]
     base.mkdir(parents=True, exist_ok=True)
+    if v.commit:  # that commit's tree, exported from the checkout's history
+        tree = base / "src"
+        subprocess.run(["rm", "-rf", str(tree)], check=True)
+        tree.mkdir()
+        archive = subprocess.run(["git", "-C", str(root), "archive", v.commit], check=True, capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+        root = tree
     cmd = [sys.executable, "-m", "pip", "install", "--no-build-isolation", "--no-deps", "-q", "--upgrade",
            "--target", str(site), "-C", f"build-dir={base / 'build'}",
            "-C", f"cmake.define.SPHLAB_EXTRA_FLAGS={v.flags}", str(root)]
@@ -404,7 +420,7 @@ def accuracy_checks(names: Sequence[str], ext: dict[str, str], scratch: Path) ->
     for n in names:
         if VARIANTS[n].inviscid:
             continue
-        build = "default" if VARIANTS[n].flags == "" else n
+        build = n if own_build(VARIANTS[n]) else "default"
         checked = n if VARIANTS[n].physics else build  # a scene variant has its own results
         (scratch / checked).mkdir(parents=True, exist_ok=True)
         cache = scratch / checked / "accuracy.json"
@@ -488,7 +504,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         ap.error(f"--source {args.source}: not the sphlab source tree (needs engine/); run from a checkout")
     ext = {}
     for n in names:
-        build = "default" if VARIANTS[n].flags == "" else n
+        build = n if own_build(VARIANTS[n]) else "default"
         if build not in ext:
             ext[build] = str(build_variant(build, args.source, args.scratch))
         ext[n] = ext[build]
@@ -544,7 +560,8 @@ def main(argv: Sequence[str] | None = None) -> int:
               "particles": results["default"][str(threads[0])]["particles"], "dim": args.dim, "steps": args.steps, "warmup": warmup,
               "repeats": args.repeats, "side_by_side": args.side_by_side, "chunk_steps": args.chunk_steps,
               "threads": threads, "results": results, "runs": runs, "accuracy": accuracy,
-              "flags": {n: VARIANTS[n].flags for n in names}, "machine": bench.machine_info(),
+              "flags": {n: VARIANTS[n].flags for n in names},
+              "commits": {n: VARIANTS[n].commit for n in names if VARIANTS[n].commit}, "machine": bench.machine_info(),
               "load_start": load0, "load_end": os.getloadavg()[0], "git_commit": git_commit(),
               "default_spread": spread}
     if args.vec_report:
