@@ -64,6 +64,8 @@ VARIANTS: dict[str, Variant] = {
                                       "(what a CPU without AVX2 runs)", "-DSPHLAB_VECTOR_DISPATCH=0"),
     "before_pair_batch": Variant("g", "the engine before the vectorised batch (commit f3e5150): each pair's terms "
                                       "evaluated as the scan finds it, one pair at a time (scalar)", commit="f3e5150"),
+    "whole_tile_per_isa": Variant("g", "a tile's whole loop compiled once per instruction set (commit c94ba3a), not "
+                                       "only the batch's distance test and pair terms", commit="c94ba3a"),
     "march_native": Variant("a", "-march=native (AVX-512 on this CPU) instead of portable x86-64", "-march=native"),
     "fast_math": Variant("b", "-ffast-math", "-ffast-math"),
     "cell_index_only": Variant("d", "particles stay in storage order, the cell list holds their indices (one "

@@ -1,7 +1,7 @@
 // Which vector instructions the engine's vectorised loops use, chosen at run time by CPU feature,
 // so that one portable build (baseline x86-64: SSE2) runs its hot loops with AVX2 where the CPU
-// has it. run_vectorised(f, args...) calls f(args...) compiled for the chosen instruction set:
-// the AVX2 copy is f's body inlined whole (flatten) into a function compiled with
+// has it. run_vectorised(f, args...) calls f(tag, args...) compiled for the chosen instruction
+// set: the AVX2 copy is f's body inlined whole (flatten) into a function compiled with
 // target("avx2"), so no code built for AVX2 is shared with, or reachable from, the baseline path.
 // FMA is not enabled with it: a fused multiply-add rounds once, so it would change results; with
 // plain AVX2 each operation rounds as on the baseline and the results are the same bitwise.
@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <utility>
 
 #ifndef SPHLAB_VECTOR_DISPATCH
 #if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__)
@@ -68,28 +69,35 @@ using VectorIsaTag = std::integral_constant<VectorIsa, Isa>;
 
 #if SPHLAB_VECTOR_DISPATCH
 template <class Fn, class... Args>
-[[gnu::target("avx2"), gnu::flatten]] void run_avx2(Fn& f, Args... args) {
-    f(VectorIsaTag<VectorIsa::avx2>{}, args...);
+[[gnu::target("avx2"), gnu::flatten]] void run_avx2(Fn& f, Args&&... args) {
+    f(VectorIsaTag<VectorIsa::avx2>{}, std::forward<Args>(args)...);
 }
 #endif
 
-// The baseline copy, inlined whole as well (GCC would otherwise keep the loop's inner lambdas
-// as separate functions, which measured slower).
 template <class Fn, class... Args>
-[[gnu::flatten]] void run_baseline(Fn& f, Args... args) {
-    f(VectorIsaTag<VectorIsa::baseline>{}, args...);
+[[gnu::flatten]] void run_baseline(Fn& f, Args&&... args) {
+    f(VectorIsaTag<VectorIsa::baseline>{}, std::forward<Args>(args)...);
 }
 
-// f(tag, args...) for the selected instruction set: f's body compiled for it.
+// f(tag, args...) for the selected instruction set: f's body compiled for it. Meant for small
+// loops (each gets one copy per instruction set: code size and compile time).
 template <class Fn, class... Args>
-inline void run_vectorised(Fn& f, Args... args) {
+inline void run_vectorised(Fn& f, Args&&... args) {
 #if SPHLAB_VECTOR_DISPATCH
     if (detail::selected_vector_isa() == VectorIsa::avx2) {
-        run_avx2(f, args...);
+        run_avx2(f, std::forward<Args>(args)...);
         return;
     }
 #endif
-    run_baseline(f, args...);
+    run_baseline(f, std::forward<Args>(args)...);
+}
+
+// f(args...) with every call in its body inlined, for the baseline instruction set (a call to
+// run_vectorised in it stays a call into the selected copy). GCC would otherwise keep a loop's
+// inner lambdas as separate functions, which measured 1.28x slower in the half-pair loop.
+template <class Fn, class... Args>
+[[gnu::flatten]] void run_flattened(Fn& f, Args&&... args) {
+    f(std::forward<Args>(args)...);
 }
 
 }  // namespace sphlab

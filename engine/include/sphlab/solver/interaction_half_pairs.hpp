@@ -86,9 +86,21 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     // a batch (walls and bodies keep only fluid ones: they see only fluid), their terms evaluated
     // together (half_pair_batch.hpp), then summed in pair order: i's terms here, j's straight to j.
     const Real* points = pos.data()->data();
-    auto tile_pairs = [&](auto isa_tag, std::uint32_t tile) {
-        constexpr VectorIsa isa = decltype(isa_tag)::value;
-        HalfPairBatch<Dim, Kernel, F> batch;
+    // Only the batch's two loops (the distance test and the pair terms) are compiled per
+    // instruction set (vector_isa.hpp): the rest of the tile's work is scalar, compiled once.
+    using Batch = HalfPairBatch<Dim, Kernel, F>;
+    auto collect = [&](auto isa_tag, Batch& batch, std::uint32_t& q, std::uint32_t end, const Vec<Dim>& xs,
+                       bool all_kinds) {
+        if constexpr (decltype(isa_tag)::value == VectorIsa::avx2 && Dim == 2)
+            q = batch.collect_avx2(points, q, end, xs, support2, kind, all_kinds);
+        else
+            q = batch.collect(points, q, end, xs, support2, kind, all_kinds);
+    };
+    auto evaluate = [&](auto /*isa_tag*/, Batch& batch, const PairOrigin<Dim>& o) {
+        batch.evaluate(kernel, pc, prm, o, fields);
+    };
+    auto tile_pairs = [&](std::uint32_t tile) {
+        Batch batch;
         tiles.for_each_point(tile, [&](std::uint32_t i) {
             const bool fluid_i = is_fluid(kind[i]);
             if (!fluid_i && !cells.any_flagged_around(i, has_fluid)) return;
@@ -104,7 +116,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
             Vec<Dim> acc_i = Vec<Dim>::Zero(), grad_c_i = Vec<Dim>::Zero();
             Real drho_i = 0.0, visc_i = 0.0, divergence_i = 0.0;
             auto flush = [&] {
-                batch.evaluate(kernel, pc, prm, o, fields);
+                run_vectorised(evaluate, batch, o);
                 for (int k = 0; k < batch.size; ++k) {
                     const std::uint32_t j = static_cast<std::uint32_t>(batch.j[k]);
                     const bool fluid_j = is_fluid(kind[j]);
@@ -138,10 +150,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
             cells.for_each_forward_range_of(i, [&](std::uint32_t begin, std::uint32_t end, const Vec<Dim>& shift) {
                 const Vec<Dim> xs = x_i + shift;
                 for (std::uint32_t q = begin; q < end;) {
-                    if constexpr (isa == VectorIsa::avx2 && Dim == 2)
-                        q = batch.collect_avx2(points, q, end, xs, support2, kind, fluid_i);
-                    else
-                        q = batch.collect(points, q, end, xs, support2, kind, fluid_i);
+                    run_vectorised(collect, batch, q, end, xs, fluid_i);
                     if (q < end) flush();  // the batch filled up
                 }
             });
@@ -171,7 +180,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
         for (std::size_t q = 0; q < tiles.colour_count(); ++q) {
             const std::ptrdiff_t first = tiles.colour_begin(q), last = tiles.colour_begin(q + 1);
 #pragma omp for schedule(dynamic, 1)
-            for (std::ptrdiff_t t = first; t < last; ++t) run_vectorised(tile_pairs, tiles.tile(t));
+            for (std::ptrdiff_t t = first; t < last; ++t) run_flattened(tile_pairs, tiles.tile(t));
         }
 #pragma omp for schedule(static)
         for (std::ptrdiff_t i = 0; i < n; ++i) {
