@@ -16,6 +16,13 @@ def test_verdict_rule():
     assert "not portable" in bl.verdict("march_native", 0.8, 0.8, False)
 
 
+def test_which_variants_build_their_own_engine():
+    """Flag and commit variants get their own build; scene variants run on the default one."""
+    assert bl.own_build(bl.VARIANTS["fast_math"]) and bl.own_build(bl.VARIANTS["before_pair_batch"])
+    assert not bl.own_build(bl.VARIANTS["default"]) and not bl.own_build(bl.VARIANTS["sort_every_step"])
+    assert all(len(v.commit) in (0, 7, 40) for v in bl.VARIANTS.values())
+
+
 def test_markdown_table_from_synthetic_report(tmp_path):
     acc = {"dambreak_impact_T": 2.98, "dambreak_final_kinetic_energy": 38.0, "dambreak_digest": "a",
            "taylor_green_digest": "b", "taylor_green_max_velocity_error": 0.009, "dambreak_max_position_diff_dx": 0.0,

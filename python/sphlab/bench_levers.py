@@ -151,7 +151,11 @@ def build_variant(name: str, root: Path, scratch: Path) -> Path:
         tree = base / "src"
         subprocess.run(["rm", "-rf", str(tree)], check=True)
         tree.mkdir()
-        archive = subprocess.run(["git", "-C", str(root), "archive", v.commit], check=True, capture_output=True).stdout
+        got = subprocess.run(["git", "-C", str(root), "archive", v.commit], capture_output=True)
+        if got.returncode != 0:
+            raise RuntimeError(f"variant {name} is the engine of commit {v.commit}, which git cannot export from "
+                               f"{root} ({got.stderr.decode().strip()}); a shallow clone needs `git fetch --unshallow`")
+        archive = got.stdout
         subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
         root = tree
     cmd = [sys.executable, "-m", "pip", "install", "--no-build-isolation", "--no-deps", "-q", "--upgrade",
