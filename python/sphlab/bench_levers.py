@@ -29,6 +29,7 @@ import json
 import os
 import re
 import shlex
+import shutil
 import subprocess
 import sys
 import time
@@ -149,7 +150,7 @@ def build_variant(name: str, root: Path, scratch: Path) -> Path:
     base.mkdir(parents=True, exist_ok=True)
     if v.commit:  # that commit's tree, exported from the checkout's history
         tree = base / "src"
-        subprocess.run(["rm", "-rf", str(tree)], check=True)
+        shutil.rmtree(tree, ignore_errors=True)
         tree.mkdir()
         got = subprocess.run(["git", "-C", str(root), "archive", v.commit], capture_output=True)
         if got.returncode != 0:
