@@ -23,6 +23,14 @@ def test_which_variants_build_their_own_engine():
     assert all(len(v.commit) in (0, 7, 40) for v in bl.VARIANTS.values())
 
 
+def test_a_commit_variant_outside_git_history_is_a_clear_error(tmp_path):
+    """A tree without the commit (a tarball here; a shallow clone likewise) cannot build it."""
+    tree = tmp_path / "tree"
+    (tree / "engine").mkdir(parents=True)
+    with pytest.raises(RuntimeError, match="commit f3e5150"):
+        bl.build_variant("before_pair_batch", tree, tmp_path / "scratch")
+
+
 def test_markdown_table_from_synthetic_report(tmp_path):
     acc = {"dambreak_impact_T": 2.98, "dambreak_final_kinetic_energy": 38.0, "dambreak_digest": "a",
            "taylor_green_digest": "b", "taylor_green_max_velocity_error": 0.009, "dambreak_max_position_diff_dx": 0.0,

@@ -510,10 +510,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not (args.source / "engine").is_dir():
         ap.error(f"--source {args.source}: not the sphlab source tree (needs engine/); run from a checkout")
     ext = {}
-    for n in names:
+    for n in list(names):
         build = n if own_build(VARIANTS[n]) else "default"
         if build not in ext:
-            ext[build] = str(build_variant(build, args.source, args.scratch))
+            try:
+                ext[build] = str(build_variant(build, args.source, args.scratch))
+            except RuntimeError as e:
+                if not VARIANTS[n].commit or args.variants:
+                    raise
+                # Run over all variants from a tree without that history (a shallow clone, a tarball).
+                print(f"skipping {n}: {e}", flush=True)
+                names.remove(n)
+                continue
         ext[n] = ext[build]
     if args.build_only:
         return 0
