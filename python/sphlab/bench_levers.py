@@ -156,8 +156,7 @@ def build_variant(name: str, root: Path, scratch: Path) -> Path:
         if got.returncode != 0:
             raise RuntimeError(f"variant {name} is the engine of commit {v.commit}, which git cannot export from "
                                f"{root} ({got.stderr.decode().strip()}); a shallow clone needs `git fetch --unshallow`")
-        archive = got.stdout
-        subprocess.run(["tar", "-x", "-C", str(tree)], input=archive, check=True)
+        subprocess.run(["tar", "-x", "-C", str(tree)], input=got.stdout, check=True)
         root = tree
     cmd = [sys.executable, "-m", "pip", "install", "--no-build-isolation", "--no-deps", "-q", "--upgrade",
            "--target", str(site), "-C", f"build-dir={base / 'build'}",
