@@ -22,14 +22,33 @@ def hydrostatic_result():
     return run(scene, progress=False)
 
 
-@pytest.fixture(scope="session")
-def dambreak_smoke(tmp_path_factory):
-    """One dam-break smoke run with figures, shared across modules: ``(out_dir, results)``.
+# Whether each study's shared smoke run writes its figures (the tests that need them check them).
+SMOKE_FIGURES = {"hull": False}
 
-    ``out_dir / "dambreak"`` holds raw.nc, derived.nc, comparison.nc and the figures. Tests must
-    not modify what it holds (copy it first).
+
+@pytest.fixture(scope="session")
+def study_smoke(tmp_path_factory):
+    """Each study's smoke preset, run once per session and shared by the study's own tests and the
+    regression check (tests/test_regress.py): ``study_smoke(name) -> (out_dir, results)``.
+
+    ``out_dir / name`` holds raw.nc, derived.nc, comparison.nc and (unless ``SMOKE_FIGURES`` says
+    otherwise) the figures. Tests must not modify what it holds (copy it first).
     """
     from sphlab import study
 
-    out = tmp_path_factory.mktemp("dambreak_smoke")
-    return out, study.run_study("dambreak", "smoke", out, progress=False)
+    runs: dict = {}
+
+    def get(name: str):
+        if name not in runs:
+            out = tmp_path_factory.mktemp(f"{name}_smoke")
+            runs[name] = out, study.run_study(name, "smoke", out, progress=False,
+                                              make_figures=SMOKE_FIGURES.get(name, True))
+        return runs[name]
+
+    return get
+
+
+@pytest.fixture(scope="session")
+def dambreak_smoke(study_smoke):
+    """The dam-break smoke run with figures: ``(out_dir, results)`` (see ``study_smoke``)."""
+    return study_smoke("dambreak")

@@ -13,8 +13,8 @@ from sphlab.errors import SceneError
 
 
 @pytest.fixture(scope="module")
-def smoke(tmp_path_factory):
-    return study.run_study("cube", "smoke", tmp_path_factory.mktemp("cube"), progress=False)
+def smoke(study_smoke):
+    return study_smoke("cube")[1]
 
 
 def test_cube_channel_carries_the_inflow(smoke):

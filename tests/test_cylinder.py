@@ -37,8 +37,8 @@ def test_cylinder_reference_data_is_table_6_1():
     np.testing.assert_allclose(rec["recirculation_length_over_D"].values, [0.92, 2.25])
 
 
-def test_cylinder_smoke_study_runs_with_open_boundaries(tmp_path):
-    res = study.run_study("cylinder", "smoke", tmp_path, progress=False)
+def test_cylinder_smoke_study_runs_with_open_boundaries(study_smoke):
+    out, res = study_smoke("cylinder")
     d, raw = res["derived"], res["raw"]
     # The channel carries the inflow through: mass out matches mass in within a few percent
     # once the impulsive start has passed.
@@ -55,7 +55,7 @@ def test_cylinder_smoke_study_runs_with_open_boundaries(tmp_path):
     assert set(res["comparison"]["metric"].values) >= {"strouhal_vs_calhoun_2002", "cd_mean_vs_calhoun_2002",
                                                         "strouhal_relative_error_vs_calhoun_2002"}
     for name in ("force_coefficients", "fields", "streamlines"):
-        assert (tmp_path / "cylinder" / f"{name}.png").is_file()
+        assert (out / "cylinder" / f"{name}.png").is_file()
     # The gridded field: dry inside the cylinder, the free stream near U at the inlet side, a
     # slow wake behind the cylinder, and shear layers of opposite sign (clockwise above the
     # axis, omega < 0; counter-clockwise below) in the time mean.

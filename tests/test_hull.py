@@ -52,8 +52,8 @@ def test_bad_parameters_are_refused():
 
 
 @pytest.fixture(scope="module")
-def smoke(tmp_path_factory):
-    return study.run_study("hull", "smoke", tmp_path_factory.mktemp("hull"), progress=False, make_figures=False)
+def smoke(study_smoke):
+    return study_smoke("hull")[1]  # without figures (conftest.SMOKE_FIGURES)
 
 
 def test_smoke_bottom_pressure_has_the_planing_signature(smoke):

@@ -11,9 +11,8 @@ from sphlab import analysis, study
 
 
 @pytest.fixture(scope="module")
-def plane(tmp_path_factory):
-    out = tmp_path_factory.mktemp("jet")
-    return out, study.run_study("jet", "smoke", out, progress=False)
+def plane(study_smoke):
+    return study_smoke("jet")
 
 
 def test_plane_jet_pressure_follows_free_streamline_theory(plane):

@@ -19,8 +19,8 @@ from sphlab.studies import lamina
 
 
 @pytest.fixture(scope="module")
-def smoke(tmp_path_factory):
-    return study.run_study("lamina", "smoke", tmp_path_factory.mktemp("lamina"), progress=False)
+def smoke(study_smoke):
+    return study_smoke("lamina")[1]
 
 
 def test_smoke_damping_between_linear_limit_and_twice_eq_4_11(smoke):

@@ -32,10 +32,9 @@ def stored_copy(tmp_path: Path) -> Path:
 
 
 @pytest.mark.parametrize("name", sorted(study.available()))
-def test_smoke_values_match_stored(name, request):
-    # dambreak reuses the session's smoke run; other studies run their smoke preset here.
-    results = request.getfixturevalue("dambreak_results") if name == "dambreak" else None
-    mismatches = regress.check(name, results, STORED)
+def test_smoke_values_match_stored(name, study_smoke):
+    # The session's smoke run of each study, shared with the study's own tests (conftest.py).
+    mismatches = regress.check(name, study_smoke(name)[1], STORED)
     assert not mismatches, "\n" + regress.format_diff(mismatches)
 
 
