@@ -1,8 +1,9 @@
 """Cells with a skin (Physics.neighbour_skin): the engine sorts the particles by cell only once one
 may have moved half the skin since the last sort, and searches around the cell each was sorted
 into. The search must then still find exactly the pairs within the support (brute force on the
-moved points); beyond half the skin it can miss pairs (so the bound matters); a run that sorts
-lazily matches one that sorts every step to round-off, sorting far less often."""
+moved points), as must the half-pair loop's list of candidates built at the sort; beyond half the
+skin the cells can miss pairs (so the bound matters); a run that sorts lazily matches one that
+sorts every step to round-off, sorting far less often."""
 
 from __future__ import annotations
 
@@ -22,7 +23,8 @@ def skin_of(lower, upper, periodic, support: float, skin: float) -> float:
     return fn(np.asarray(lower, float), np.asarray(upper, float), list(periodic), float(support), float(skin))
 
 
-SEARCHES = ("position", "stored_cell", "half")  # probes; the gather loop; the half-pair loop
+# probes; the gather loop; the half stencil of the cells; the half-pair loop (its list of candidates)
+SEARCHES = ("position", "stored_cell", "half", "listed")
 
 
 def moved_pairs(points, moved, lower, upper, periodic, support: float, skin: float, search: str) -> set:
@@ -30,7 +32,7 @@ def moved_pairs(points, moved, lower, upper, periodic, support: float, skin: flo
     sorted into, by one of the engine's three searches."""
     fn = _engine.neighbour_pairs_2d if points.shape[1] == 2 else _engine.neighbour_pairs_3d
     i, j = fn(points, np.asarray(lower, float), np.asarray(upper, float), list(periodic), support,
-              search == "half", skin, moved, search == "stored_cell")
+              search == "half", skin, moved, search == "stored_cell", listed=search == "listed")
     pairs = set(zip(np.asarray(i).tolist(), np.asarray(j).tolist()))
     assert len(pairs) == len(i), "a pair was reported more than once"
     return pairs

@@ -70,5 +70,5 @@ def _digest(isa: str, make, t: float, threads: int = 2) -> str:
 @pytest.mark.parametrize("name", list(HALF_PAIR_SCENES))
 def test_avx2_and_baseline_copies_agree_bitwise(name: str, restore_isa) -> None:
     make, t = HALF_PAIR_SCENES[name]
-    t = min(t, 0.1)  # bitwise equal at every step: the dam breaks' first 0.1 s (walls hit from t = 0) suffice
+    t = min(t, 0.03)  # bitwise equal at every step: the dam breaks' first 0.03 s (walls hit from t = 0) suffice
     assert _digest("avx2", make, t) == _digest("baseline", make, t)

@@ -3,6 +3,7 @@
 
 #include "common.hpp"
 #include "sphlab/neighbours/cell_list.hpp"
+#include "sphlab/neighbours/half_pair_list.hpp"
 
 namespace sphlab::bindings {
 
@@ -14,7 +15,7 @@ using PointArray = py::array_t<Real, py::array::c_style | py::array::forcecast>;
 template <int Dim>
 py::tuple pairs(const PointArray& points, const Vec<Dim>& lower, const Vec<Dim>& upper,
                 const std::array<bool, Dim>& periodic, Real support, bool half, Real skin,
-                const std::optional<PointArray>& moved, bool from_stored_cell) {
+                const std::optional<PointArray>& moved, bool from_stored_cell, bool listed) {
     std::vector<Vec<Dim>> pts = to_points<Dim>(points, "points");
     std::vector<Vec<Dim>> now = moved ? to_points<Dim>(*moved, "moved") : pts;
     if (now.size() != pts.size()) throw std::invalid_argument("moved: must have as many points as points");
@@ -30,7 +31,29 @@ py::tuple pairs(const PointArray& points, const Vec<Dim>& lower, const Vec<Dim>&
         sorted[k] = now[original[k]];
     }
     std::vector<std::int64_t> first, second;
+#if !SPHLAB_CELL_INDEX_ONLY
+    HalfPairList<Dim> list;
+    if (listed) {  // built where the points were sorted, searched where they are now
+        std::vector<Vec<Dim>> at_sort(pts.size());
+        for (std::size_t k = 0; k < pts.size(); ++k) at_sort[k] = pts[original[k]];
+        list.update(cells, at_sort, [](std::uint32_t, std::uint32_t) { return true; });
+    }
+#else
+    if (listed) throw std::invalid_argument("listed: the half-pair list needs the points stored in cell order");
+#endif
     for (std::size_t k = 0; k < sorted.size(); ++k) {
+#if !SPHLAB_CELL_INDEX_ONLY
+        if (listed) {  // the half stencil through the list of candidates
+            const auto c = list.of(static_cast<std::uint32_t>(k));
+            for (std::uint32_t q = 0; q < c.count; ++q) {
+                const Vec<Dim> shift = c.shift ? list.shift_vector(c.shift[q]) : Vec<Dim>::Zero();
+                if ((sorted[k] + shift - sorted[c.j[q]]).squaredNorm() >= support * support) continue;
+                first.push_back(std::min(original[k], original[c.j[q]]));
+                second.push_back(std::max(original[k], original[c.j[q]]));
+            }
+            continue;
+        }
+#endif
         if (half) {  // every pair once, from the half stencil: both orders reported as (min, max)
 #if SPHLAB_CELL_INDEX_ONLY
             throw std::invalid_argument("half: the half stencil needs the points stored in cell order");
@@ -117,13 +140,14 @@ void bind_neighbours(py::module_& m) {
         "All pairs (i < j) closer than support, by the cell-linked list (minimum image); half=True uses the half "
         "stencil, which must report each pair exactly once. skin: cells of support + skin; moved: the positions "
         "searched (default: points), while the cells are those points were sorted into; from_stored_cell: the "
-        "full search around the cell each point was sorted into (as the gather loop), not around its position.";
+        "full search around the cell each point was sorted into (as the gather loop), not around its position; "
+        "listed: the half stencil through the list of candidates built where the points were sorted (half_pair_list.hpp).";
     m.def("neighbour_pairs_2d", &pairs<2>, py::arg("points"), py::arg("lower"), py::arg("upper"), py::arg("periodic"),
           py::arg("support"), py::arg("half") = false, py::arg("skin") = 0.0, py::arg("moved") = py::none(),
-          py::arg("from_stored_cell") = false, pairs_doc);
+          py::arg("from_stored_cell") = false, py::arg("listed") = false, pairs_doc);
     m.def("neighbour_pairs_3d", &pairs<3>, py::arg("points"), py::arg("lower"), py::arg("upper"), py::arg("periodic"),
           py::arg("support"), py::arg("half") = false, py::arg("skin") = 0.0, py::arg("moved") = py::none(),
-          py::arg("from_stored_cell") = false, pairs_doc);
+          py::arg("from_stored_cell") = false, py::arg("listed") = false, pairs_doc);
     const char* skin_doc = "The skin the cells of Grid::make(..., support, skin) give (how far a search reaches "
                            "beyond the support; a point may move half of it before the next sort).";
     m.def("neighbour_grid_skin_2d", &grid_skin<2>, py::arg("lower"), py::arg("upper"), py::arg("periodic"),

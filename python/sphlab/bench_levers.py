@@ -67,6 +67,9 @@ VARIANTS: dict[str, Variant] = {
                                       "evaluated as the scan finds it, one pair at a time (scalar)", commit="f3e5150"),
     "whole_tile_per_isa": Variant("g", "a tile's whole loop compiled once per instruction set (commit c94ba3a), not "
                                        "only the batch's distance test and pair terms", commit="c94ba3a"),
+    "cell_scan_per_step": Variant("i", "the engine before the half-pair list (commit 9b3d558): every pass scans the "
+                                       "cells' half stencil for its neighbours (AVX2 distance test in 2-D), instead of "
+                                       "the candidates listed at the last sort", commit="9b3d558"),
     "march_native": Variant("a", "-march=native (AVX-512 on this CPU) instead of portable x86-64", "-march=native"),
     "fast_math": Variant("b", "-ffast-math", "-ffast-math"),
     "cell_index_only": Variant("d", "particles stay in storage order, the cell list holds their indices (one "

@@ -62,8 +62,8 @@ inline void set_vector_isa(const std::string& name) {
     detail::selected_vector_isa() = isa;
 }
 
-// The tag run_vectorised passes first: loops may take code paths of their own per instruction
-// set (if constexpr on the tag's value), as the half-pair loop's AVX2 distance test does.
+// The tag run_vectorised passes first: a loop may take a code path of its own per instruction
+// set (if constexpr on the tag's value; the half-pair loop's pair terms need none).
 template <VectorIsa Isa>
 using VectorIsaTag = std::integral_constant<VectorIsa, Isa>;
 

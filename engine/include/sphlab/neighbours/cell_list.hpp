@@ -24,6 +24,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -116,6 +117,13 @@ struct Grid {
     }
 };
 
+// A number no other sort in this process got (from 1): what was built from one sort's order can
+// tell whether it is still current, whichever cell list sorted since.
+inline std::uint64_t next_sort_id() {
+    static std::atomic<std::uint64_t> last{0};
+    return ++last;
+}
+
 template <int Dim>
 class CellList {
 public:
@@ -124,6 +132,7 @@ public:
         support2_ = grid.support * grid.support;
         skin_ = grid.skin();
         cell_start_.assign(grid.cell_count() + 1, 0);
+        sort_id_ = 0;  // nothing sorted into these cells yet
     }
     const Grid<Dim>& grid() const { return grid_; }
     // (Grid::skin.)
@@ -133,6 +142,7 @@ public:
     // cell ranges valid once the points are stored in that order.
     void sort(const std::vector<Vec<Dim>>& points, std::vector<std::uint32_t>& order) {
         const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(points.size());
+        sort_id_ = next_sort_id();
         keys_.resize(points.size());
 #pragma omp parallel for schedule(static)
         for (std::ptrdiff_t i = 0; i < n; ++i) keys_[i] = static_cast<std::uint32_t>(grid_.cell_of(points[i]));
@@ -158,32 +168,12 @@ public:
 
     // The half stencil's parallel schedule (colour_tiles.hpp), rebuilt by sort().
     const ColourTiles<Dim>& tiles() const { return tiles_; }
+    // Which sort the cells are from (next_sort_id; 0 before the first).
+    std::uint64_t sort_id() const { return sort_id_; }
     // The stored points of a cell: [cell_begin(c), cell_begin(c + 1)).
     std::uint32_t cell_begin(std::size_t cell) const { return cell_start_[cell]; }
     // The cell the stored point k was sorted into.
     std::uint32_t cell_of_stored(std::uint32_t k) const { return sorted_cell_[k]; }
-
-    // Whether flags[cell] is set for any cell a search around the stored point k visits (so a
-    // caller can skip points with nothing of interest in reach without scanning their neighbours).
-    bool any_flagged_around(std::uint32_t k, const std::uint8_t* flags) const {
-        const std::array<int, Dim> c = sorted_coordinates(k);
-        constexpr int R = cells_per_support, side = 2 * R + 1;
-        int blocks = 1;
-        for (int a = 0; a < Dim; ++a) blocks *= side;
-        for (int b = 0; b < blocks; ++b) {
-            std::array<int, Dim> m;
-            bool inside = true;
-            for (int a = 0, rest = b; a < Dim; ++a, rest /= side) {
-                m[a] = c[a] + rest % side - R;
-                if (m[a] < 0 || m[a] >= grid_.cells[a]) {
-                    if (!grid_.periodic[a]) inside = false;
-                    m[a] = (m[a] + grid_.cells[a]) % grid_.cells[a];
-                }
-            }
-            if (inside && flags[grid_.linear(m)]) return true;
-        }
-        return false;
-    }
 
     // Whether the caller must store the points in the order of the last sort() (the default).
     static constexpr bool needs_permute = !SPHLAB_CELL_INDEX_ONLY;
@@ -351,6 +341,7 @@ private:
 
     Grid<Dim> grid_;
     Real support2_ = 1.0, skin_ = 0.0;
+    std::uint64_t sort_id_ = 0;
     std::vector<std::uint32_t> cell_start_, cursor_, keys_, sorted_cell_;
     ColourTiles<Dim> tiles_;
 #if SPHLAB_CELL_INDEX_ONLY

@@ -1,8 +1,9 @@
 // The pair terms of the half-pair loop (interaction_half_pairs.hpp), evaluated for a batch of
-// neighbours of one particle i at once: the scan of i's half stencil collects the neighbours
-// (index j, minimum-image x_ij, r^2) into the batch's arrays, and evaluate() computes every
-// pair's terms in one loop the compiler vectorises (`omp simd`: the neighbours' fields are
-// gathered, 2 pairs per SSE2 register, 4 per AVX2 one), before the sums are added in pair order.
+// neighbours of one particle i at once: a pass over i's listed candidates (half_pair_list.hpp)
+// collects the neighbours (index j, minimum-image x_ij, r^2) into the batch's arrays, and
+// evaluate() computes every pair's terms in one loop the compiler vectorises (`omp simd`: the
+// neighbours' fields are gathered, 2 pairs per SSE2 register, 4 per AVX2 one), before the sums
+// are added in pair order.
 // Each pair's arithmetic is that of the one-pair form, term by term, in the same order, so the
 // results do not depend on the vector width (checked bitwise by the tests).
 #pragma once
@@ -10,9 +11,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#if SPHLAB_VECTOR_DISPATCH
-#include <immintrin.h>
-#endif
 
 #include "sphlab/core/vector_isa.hpp"
 #include "sphlab/equations/continuity.hpp"
@@ -56,57 +54,23 @@ struct HalfPairBatch {
     alignas(64) Real rate[capacity];                               // u.x / (r^2 + eta^2), for the time step
     alignas(64) Real grad_c_i[Dim][capacity], grad_c_j[Dim][capacity], div_i[capacity], div_j[capacity];
 
-    // Adds the candidates q in [begin, end) with |xs - x_q|^2 < support2 (and only fluid ones
-    // unless all_kinds), in order, until the batch is full; returns the first q not examined
-    // (end unless the batch filled up first). points: the positions, Dim per point.
-    std::uint32_t collect(const Real* points, std::uint32_t begin, std::uint32_t end, const Vec<Dim>& xs,
-                          Real support2, const std::uint8_t* kind, bool all_kinds) {
-        std::uint32_t q = begin;
-        for (; q < end && size < capacity; ++q) {
-            const Vec<Dim> x_iq = xs - Eigen::Map<const Vec<Dim>>(points + Dim * static_cast<std::size_t>(q));
+    // Adds the listed candidates c.j[q ..] of a point at x (half_pair_list.hpp, whose kinds are
+    // already filtered) that lie within the support, in order, until the batch is full; returns
+    // the first q not examined (c.count unless the batch filled up first). points: the
+    // positions, Dim per point. x_iq and r^2 as the cell scan computes them (x + shift - x_j).
+    template <class List>
+    std::uint32_t collect(const Real* points, const typename List::Candidates& c, std::uint32_t q, const Vec<Dim>& x,
+                          Real support2, const List& list) {
+        const Vec<Dim> x_unshifted = x + Vec<Dim>::Zero();
+        for (; q < c.count && size < capacity; ++q) {
+            const std::uint32_t jj = c.j[q];
+            const Vec<Dim> xs = c.shift ? Vec<Dim>(x + list.shift_vector(c.shift[q])) : x_unshifted;
+            const Vec<Dim> x_iq = xs - Eigen::Map<const Vec<Dim>>(points + Dim * static_cast<std::size_t>(jj));
             const Real rr = x_iq.squaredNorm();
-            if (rr < support2 && (all_kinds || is_fluid(kind[q]))) add(q, x_iq, rr);
+            if (rr < support2) add(jj, x_iq, rr);
         }
         return q;
     }
-
-#if SPHLAB_VECTOR_DISPATCH
-    // collect() with the distances of 4 candidates at once (AVX2, 2-D): the same x_iq and r^2,
-    // bitwise, the same neighbours in the same order.
-    [[gnu::target("avx2")]] std::uint32_t collect_avx2(const Real* points, std::uint32_t begin, std::uint32_t end,
-                                                       const Vec<Dim>& xs, Real support2, const std::uint8_t* kind,
-                                                       bool all_kinds) {
-        static_assert(Dim == 2, "collect_avx2 reads 2-D positions");
-        const __m256d x0 = _mm256_set1_pd(xs[0]), x1 = _mm256_set1_pd(xs[1]), s2 = _mm256_set1_pd(support2);
-        alignas(32) Real d0[4], d1[4], rr[4];
-        std::uint32_t q = begin;
-        for (; q + 4 <= end && size <= capacity - 4; q += 4) {
-            const __m256d a = _mm256_loadu_pd(points + 2 * static_cast<std::size_t>(q));  // x y x y
-            const __m256d b = _mm256_loadu_pd(points + 2 * static_cast<std::size_t>(q) + 4);
-            const __m256d px = _mm256_permute4x64_pd(_mm256_unpacklo_pd(a, b), 0xD8);  // 4 x, in order
-            const __m256d py = _mm256_permute4x64_pd(_mm256_unpackhi_pd(a, b), 0xD8);
-            const __m256d dx0 = _mm256_sub_pd(x0, px), dx1 = _mm256_sub_pd(x1, py);
-            const __m256d r2v = _mm256_add_pd(_mm256_mul_pd(dx0, dx0), _mm256_mul_pd(dx1, dx1));
-            unsigned mask = static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(r2v, s2, _CMP_LT_OQ)));
-            if (!all_kinds)
-                mask &= unsigned(is_fluid(kind[q])) | unsigned(is_fluid(kind[q + 1])) << 1 |
-                        unsigned(is_fluid(kind[q + 2])) << 2 | unsigned(is_fluid(kind[q + 3])) << 3;
-            if (!mask) continue;
-            _mm256_store_pd(d0, dx0);
-            _mm256_store_pd(d1, dx1);
-            _mm256_store_pd(rr, r2v);
-            for (; mask; mask &= mask - 1) {
-                const int c = __builtin_ctz(mask);
-                j[size] = static_cast<std::int32_t>(q + c);
-                dx[0][size] = d0[c];
-                dx[1][size] = d1[c];
-                r2[size] = rr[c];
-                ++size;
-            }
-        }
-        return collect(points, q, end, xs, support2, kind, all_kinds);
-    }
-#endif
 
     // The terms of every pair in the batch (no sums: those follow in pair order).
     void evaluate(const Kernel& kernel, const PairConstants& pc, const InteractionParams<Dim>& prm,

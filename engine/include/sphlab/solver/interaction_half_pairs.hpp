@@ -1,10 +1,11 @@
 // The interaction pass in half-pair form (the release engine's loop for the scenes it covers):
-// each pair is evaluated once, from the cell list's half stencil, and its terms are added to both
-// particles (Newton's third law), which halves the kernel and pair-term work of the gather loop
-// (interaction.hpp). The cells run in coloured tiles (colour_tiles.hpp): the tiles of one colour
-// write to disjoint particles, so the threads never write to the same particle at once,
-// and every particle receives its terms in the same order on any number of threads: results do
-// not depend on the thread count, bitwise, as with the gather loop.
+// each pair is evaluated once, from the cell list's half stencil (its candidates listed at each
+// sort, half_pair_list.hpp), and its terms are added to both particles (Newton's third law),
+// which halves the kernel and pair-term work of the gather loop (interaction.hpp). The cells run
+// in coloured tiles (colour_tiles.hpp): the tiles of one colour write to disjoint particles, so
+// the threads never write to the same particle at once, and every particle receives its terms in
+// the same order on any number of threads: results do not depend on the thread count, bitwise, as
+// with the gather loop.
 // Scope: fluid, fixed and moving walls and bodies; no, artificial or laminar viscosity; density
 // diffusion; shifting. A scene with open-boundary buffers, a symmetry plane, walls at an outlet
 // or the SPS closure runs the gather loop, which holds those one-sided rules.
@@ -17,6 +18,7 @@
 #include <vector>
 
 #include "sphlab/core/vector_isa.hpp"
+#include "sphlab/neighbours/half_pair_list.hpp"
 #include "sphlab/solver/half_pair_batch.hpp"
 #include "sphlab/solver/interaction.hpp"
 
@@ -69,33 +71,27 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     constexpr int W = F::shifting ? 2 * Dim + 3 : Dim + 2;
     // (thread_local: see compute_interactions.)
     static thread_local std::vector<Real> p_over_rho2, sums;
-    // Cells holding fluid: a wall or body particle with none in reach has no pair to evaluate
-    // (walls see only fluid), so its neighbour scan is skipped (most of a tank's walls, most steps).
-    static thread_local std::vector<std::uint8_t> fluid_cell;
+    // The half stencil's candidates from the last sort (walls and bodies keep only fluid ones:
+    // they see only fluid), built by the first pass after each sort.
+    static thread_local HalfPairList<Dim> this_threads_list;
+    this_threads_list.update(cells, pos,
+                             [kind](std::uint32_t k, std::uint32_t q) { return is_fluid(kind[k]) || is_fluid(kind[q]); });
+    const HalfPairList<Dim>& list = this_threads_list;  // the caller's, also in the parallel region
     p_over_rho2.resize(ps.size());
     sums.resize(ps.size() * W);
-    fluid_cell.assign(cells.grid().cell_count(), 0);
-    std::uint8_t* has_fluid = fluid_cell.data();
     Real* pr2 = p_over_rho2.data();
     Real* sum = sums.data();
     const ColourTiles<Dim>& tiles = cells.tiles();
 
     const Real support2 = cells.support_squared();
     const PairFields<Dim> fields{vel->data(), rho, mass, pr2, kind};
-    // The pairs of the points of one tile: each point's half-stencil neighbours are collected into
-    // a batch (walls and bodies keep only fluid ones: they see only fluid), their terms evaluated
-    // together (half_pair_batch.hpp), then summed in pair order: i's terms here, j's straight to j.
+    // The pairs of the points of one tile: each point's listed candidates within the support are
+    // collected into a batch, their terms evaluated together (half_pair_batch.hpp), then summed in
+    // pair order: i's terms here, j's straight to j.
     const Real* points = pos.data()->data();
-    // Only the batch's two loops (the distance test and the pair terms) are compiled per
-    // instruction set (vector_isa.hpp): the rest of the tile's work is scalar, compiled once.
+    // Only the batch's pair terms are compiled per instruction set (vector_isa.hpp): the rest of
+    // the tile's work is scalar, compiled once.
     using Batch = HalfPairBatch<Dim, Kernel, F>;
-    auto collect = [&](auto isa_tag, Batch& batch, std::uint32_t& q, std::uint32_t end, const Vec<Dim>& xs,
-                       bool all_kinds) {
-        if constexpr (decltype(isa_tag)::value == VectorIsa::avx2 && Dim == 2)
-            q = batch.collect_avx2(points, q, end, xs, support2, kind, all_kinds);
-        else
-            q = batch.collect(points, q, end, xs, support2, kind, all_kinds);
-    };
     auto evaluate = [&](auto /*isa_tag*/, Batch& batch, const PairOrigin<Dim>& o) {
         batch.evaluate(kernel, pc, prm, o, fields);
     };
@@ -103,7 +99,8 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
         Batch batch;
         tiles.for_each_point(tile, [&](std::uint32_t i) {
             const bool fluid_i = is_fluid(kind[i]);
-            if (!fluid_i && !cells.any_flagged_around(i, has_fluid)) return;
+            const auto candidates = list.of(i);
+            if (!fluid_i && candidates.count == 0) return;  // a wall with no fluid in reach
             PairOrigin<Dim> o;
             o.velocity = vel[i];
             o.density = rho[i];
@@ -146,14 +143,10 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                 }
                 batch.size = 0;
             };
-            const Vec<Dim> x_i = pos[i];
-            cells.for_each_forward_range_of(i, [&](std::uint32_t begin, std::uint32_t end, const Vec<Dim>& shift) {
-                const Vec<Dim> xs = x_i + shift;
-                for (std::uint32_t q = begin; q < end;) {
-                    run_vectorised(collect, batch, q, end, xs, fluid_i);
-                    if (q < end) flush();  // the batch filled up
-                }
-            });
+            for (std::uint32_t q = 0; q < candidates.count;) {
+                q = batch.collect(points, candidates, q, pos[i], support2, list);
+                if (q < candidates.count) flush();  // the batch filled up
+            }
             flush();
             Real* sum_i = sum + static_cast<std::size_t>(i) * W;
             for (int d = 0; d < Dim; ++d) sum_i[ACC + d] += acc_i[d];
@@ -172,10 +165,6 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
         for (std::ptrdiff_t i = 0; i < n; ++i) {
             pr2[i] = pressure[i] / (rho[i] * rho[i]);
             std::fill(sum + i * W, sum + (i + 1) * W, 0.0);
-            if (is_fluid(kind[i])) {
-#pragma omp atomic write
-                has_fluid[cells.cell_of_stored(static_cast<std::uint32_t>(i))] = 1;
-            }
         }
         for (std::size_t q = 0; q < tiles.colour_count(); ++q) {
             const std::ptrdiff_t first = tiles.colour_begin(q), last = tiles.colour_begin(q + 1);
