@@ -62,7 +62,9 @@ def _analyse_square(raw: xr.Dataset, p: dict[str, Any]) -> xr.Dataset:
     down = sum(v for k, v in rates.items() if k == "minus_y" or k.endswith("_down"))
     up = sum(v for k, v in rates.items() if k == "plus_y" or k.endswith("_up"))
     ds["mass_balance"] = ((), float((down + up) / inflow), attrs("outflow / inflow mass rate over the window"))
-    ds["flux_split_down"] = ((), float(down / (down + up)), attrs("share of the outflow on the y < 0 (down-slope) side"))
+    # NaN while no film has reached the outlets yet (a run shorter than the jet's fall and spread).
+    split = down / (down + up) if down + up > 0 else math.nan
+    ds["flux_split_down"] = ((), float(split), attrs("share of the outflow on the y < 0 (down-slope) side"))
     ds["spacing_over_d"] = ((), dx / d, attrs("particle spacing / d"))
 
     snaps = _snapshots_in(raw, ts, start)

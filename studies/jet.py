@@ -34,8 +34,9 @@ from sphlab.scene import (ArtificialViscosity, Body, Domain, Fluid, Inlet, Outle
 
 CASES = ("plane", "square-flat", "square-45")
 PRESETS: dict[str, dict[str, Any]] = {
+    # (3-D smoke: 6 d/U, once the film has reached the outlets; at 5 d/U none had outflow yet.)
     "smoke": {"case": "plane", "resolution": 10, "resolution_3d": 5, "speed": 20.0, "end_T": 12.0,
-              "end_T_3d": 8.0},
+              "end_T_3d": 6.0},
     "quick": {"case": "plane", "resolution": 20, "resolution_3d": 10, "speed": 20.0, "end_T": 20.0,
               "end_T_3d": 12.0},
     # Thesis: dx = d/60 in 2-D (~32 000 particles), d/30 in 3-D (~350 000 particles).

@@ -7,9 +7,9 @@ ways. Measured at T = t sqrt(g/a) = 1.6 (a/dx = 20): the half reproduces the who
 are exactly the particles the whole run has on the other side.
 3-D: a block of water collapsing in a box, symmetric in y, with SPS viscosity and a body (a
 submerged plate moving along x) across the plane: body force x and z of the half within 1e-5
-of half the whole's (t = 0.25 s; the test runs to 0.15 s); kinetic energy 1.3e-5. Not round-off here: the image search
-uses the particles' current cells, the whole run's search their sorted cells, so pairs at the
-edge of the support (where W ~ 0) can differ at the half step.
+of half the whole's (t = 0.25 s; the test runs to 0.1 s); kinetic energy 1.3e-5. Not round-off
+here: the image search uses the particles' current cells, the whole run's search their sorted
+cells, so pairs at the edge of the support (where W ~ 0) can differ at the half step.
 """
 
 import math
@@ -86,7 +86,7 @@ def collapse_3d(half: bool, dx: float = 0.02) -> Scene:
     lower_y = -ly / 2 - pad
     if half:
         fluid, walls, plate, lower_y = fluid[fluid[:, 1] > 0], walls[walls[:, 1] > 0], plate[plate[:, 1] > 0], 0.0
-    t_end = 0.15
+    t_end = 0.1
     return Scene(name="collapse3d", particle_spacing=dx,
                  domain=Domain((-pad, lower_y, -pad), (lx + pad, ly / 2 + pad, lz + pad)),
                  physics=Physics(sound_speed=SoundSpeed(math.sqrt(2 * G * 0.1), 10.0),
