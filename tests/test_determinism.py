@@ -43,3 +43,34 @@ def test_half_pair_features_are_bitwise_across_threads(make):
     one, two = (run(make(), threads=t, progress=False).drop_attrs() for t in (1, 2))
     for name, var in one.data_vars.items():
         assert np.array_equal(var.values, two[name].values, equal_nan=True), name
+
+
+def test_simulations_advanced_in_turn_match_each_run_alone():
+    """The half-pair loop keeps its list of candidates per calling thread, rebuilt after any sort
+    (CellList::sort_id): two simulations advanced in turn on one thread, each sorting between the
+    other's passes, must give what each gives alone, bitwise."""
+    from sphlab import bench
+    from sphlab.engine import build_simulation
+
+    def fields(sim):
+        f = sim.fields()
+        order = np.argsort(f["particle_id"])
+        return {k: f[k][order].copy() for k in ("position", "velocity", "density")}
+
+    makes = [lambda: bench.dambreak_scene(20, "verlet"), lambda: taylor_green(20, end_time=0.05)]
+    chunks = [0.002 * k for k in range(1, 11)]  # the same calls alone and in turn (each call sorts first)
+    alone = []
+    for make in makes:
+        sim = build_simulation(make(), 2).simulation
+        for t in chunks:
+            sim.advance(t)
+        alone.append(fields(sim))
+    sims = [build_simulation(make(), 2).simulation for make in makes]
+    for t in chunks:
+        for sim in sims:
+            sim.advance(t)
+    for sim, ref in zip(sims, alone):
+        assert sim.sort_count > 2
+        got = fields(sim)
+        for name in ref:
+            assert np.array_equal(got[name], ref[name]), name
