@@ -2,11 +2,11 @@
 // list): after a sort, the half stencil of every point is scanned once for the points within the
 // support plus the cells' skin. Until the next sort no point moves by half the skin (Grid::skin),
 // so every pair within the support is among those candidates, and a search then tests only them:
-// about 5 in 6 are neighbours in 2-D with a 10 % skin, against about 1 in 3 of the cells' points.
+// by volume 5 in 6 are neighbours in 2-D with a 10 % skin, against 1 in 3.5 of the cells' points.
 // The candidates keep the cell scan's order (for_each_forward_range_of), so a pass over them meets
 // the neighbours in the order for_each_forward_neighbour_of does: results are bitwise those of
-// scanning the cells. Standalone like the cell list; tests/test_neighbours.py checks it against
-// brute force after moves of up to half the skin.
+// scanning the cells. Standalone like the cell list; tests/test_neighbour_skin.py checks it
+// against brute force after moves of up to half the skin.
 #pragma once
 
 #include <algorithm>
@@ -22,8 +22,8 @@ namespace sphlab {
 template <int Dim>
 class HalfPairList {
 public:
-    // Point k's candidates: j[0 .. count), with shift[c] (periodic lists only) the code of the
-    // minimum-image shift to add to x_k (shift_vector).
+    // Point k's candidates: j[0 .. count), with shift[c] (non-null where an axis is periodic) the
+    // code of the minimum-image shift to add to x_k (shift_vector).
     struct Candidates {
         const std::uint32_t* j;
         const std::uint8_t* shift;
@@ -47,15 +47,7 @@ public:
         const std::uint32_t end = last ? static_cast<std::uint32_t>(c.j.size()) : first_[k + 1];
         return {c.j.data() + f, periodic_ ? c.shift.data() + f : nullptr, end - f};
     }
-    // Whether any axis is periodic (then every candidate carries a shift code).
-    bool periodic() const { return periodic_; }
     const Vec<Dim>& shift_vector(std::uint8_t code) const { return shifts_[code]; }
-    // The candidates held (for memory and benchmark reports).
-    std::size_t size() const {
-        std::size_t n = 0;
-        for (const Chunk& c : chunks_) n += c.j.size();
-        return n;
-    }
 
 private:
     static constexpr std::uint32_t chunk_points = 2048;  // points per chunk, built by one thread
