@@ -81,10 +81,13 @@ void bind_simulation_dim(py::module_& m, const std::string& suffix) {
             d["kind"] = view(p.kind, self);
             d["body_id"] = view(p.body_id, self);
             d["particle_id"] = view(p.id, self);
-            // Engine state that checkpoints need besides the fields above.
-            d["reference_position"] = view<Dim>(p.reference_position, self);
-            d["velocity_previous"] = view<Dim>(p.velocity_previous, self);
-            d["density_previous"] = view(p.density_previous, self);
+            // Engine state that checkpoints need besides the fields above, where the scene has it:
+            // moving bodies (their particles' positions at t = 0) and Verlet's previous step.
+            if (p.with_reference_position) d["reference_position"] = view<Dim>(p.reference_position, self);
+            if (p.with_verlet_memory) {
+                d["velocity_previous"] = view<Dim>(p.velocity_previous, self);
+                d["density_previous"] = view(p.density_previous, self);
+            }
             // SPS closure only: tau*/rho^2 read by the next pass, components (xx, zz, xz) in 2-D,
             // (xx, yy, zz, xy, xz, yz) in 3-D.
             if (p.with_sps) d["sps_stress"] = view<SymTensor<Dim>::RowsAtCompileTime>(p.sps_stress, self);

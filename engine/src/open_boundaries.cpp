@@ -120,15 +120,17 @@ bool OpenBoundaries<Dim>::update(ParticleSet<Dim>& ps, const TaitEOS& eos) {
                 const std::size_t j = ps.append_copy(i);
                 ps.kind[j] = kind_code(ParticleKind::inflow);
                 ps.position[j][zone.axis] += zone.outward * zone.breadth;
-                ps.reference_position[j] = ps.position[j];
+                if (ps.with_reference_position) ps.reference_position[j] = ps.position[j];
                 ps.id[j] = next_id_++;
                 // Re-entering particles start from the inlet density in every mode, so that with
                 // "continuity" the density only evolves during one transit of the buffer and
                 // cannot drift from one recycling to the next.
                 ps.density[j] = zone.density;
                 ps.pressure[j] = eos.pressure(zone.density);
-                ps.density_previous[j] = ps.density[j];
-                ps.velocity_previous[j] = ps.velocity[j];
+                if (ps.with_verlet_memory) {
+                    ps.density_previous[j] = ps.density[j];
+                    ps.velocity_previous[j] = ps.velocity[j];
+                }
                 ++c.created;
                 count_changed = true;
                 break;

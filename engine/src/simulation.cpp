@@ -76,7 +76,10 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
         ps_.id.resize(n);
         for (std::size_t i = 0; i < n; ++i) ps_.id[i] = static_cast<std::int64_t>(i);
     }
-    ps_.reference_position = ps_.position;
+    for (const auto& b : bodies_) any_moving_ = any_moving_ || b.motion.type != MotionType::fixed;
+    ps_.with_reference_position = any_moving_;
+    if (any_moving_) ps_.reference_position = ps_.position;
+    ps_.with_verlet_memory = c.integrator == IntegratorType::verlet;
     ps_.with_sps = c.viscosity == ViscosityType::laminar_sps;
     ps_.with_shifting = c.shifting;
     ps_.resize(n);
@@ -93,10 +96,7 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
                     "particle " + std::to_string(i) + " lies outside the domain on axis " + std::to_string(a));
         }
     }
-    for (const auto& b : bodies_) {
-        b.motion.validate();
-        any_moving_ = any_moving_ || b.motion.type != MotionType::fixed;
-    }
+    for (const auto& b : bodies_) b.motion.validate();
 
     eos_ = TaitEOS(c.reference_density, c.gamma, c.sound_speed, c.background_pressure);
     params_.h = c.smoothing_length;
@@ -124,8 +124,10 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
     move_bodies(0.0);
     refresh_pressure();
     sort_particles();  // a valid cell list before the first probe sample
-    ps_.velocity_previous = ps_.velocity;
-    ps_.density_previous = ps_.density;
+    if (ps_.with_verlet_memory) {
+        ps_.velocity_previous = ps_.velocity;
+        ps_.density_previous = ps_.density;
+    }
 }
 
 template <int Dim>
@@ -463,16 +465,15 @@ void Simulation<Dim>::verlet_step(Real dt) {
     const bool euler = (verlet_counter_ % config_.verlet_correction_interval) == 0;
 #pragma omp parallel for schedule(static)
     for (std::ptrdiff_t i = 0; i < n; ++i) {
+        // From here on the previous state is this step's start (restore_start_state).
         ps_.position_start[i] = ps_.position[i];
-        ps_.velocity_start[i] = ps_.velocity[i];
-        ps_.density_start[i] = ps_.density[i];
         const Real rho_base = euler ? ps_.density[i] : ps_.density_previous[i];
         ps_.density_previous[i] = ps_.density[i];
         ps_.density[i] = rho_base + (euler ? dt : 2.0 * dt) * ps_.density_rate[i];
+        const Vec<Dim> v_base = euler ? ps_.velocity[i] : ps_.velocity_previous[i];
+        ps_.velocity_previous[i] = ps_.velocity[i];
         if (is_fluid(ps_.kind[i])) {
-            const Vec<Dim> v_base = euler ? ps_.velocity[i] : ps_.velocity_previous[i];
             ps_.position[i] += dt * ps_.velocity[i] + (0.5 * dt * dt) * ps_.acceleration[i];
-            ps_.velocity_previous[i] = ps_.velocity[i];
             ps_.velocity[i] = v_base + (euler ? dt : 2.0 * dt) * ps_.acceleration[i];
         } else if (is_buffer(ps_.kind[i])) {
             ps_.position[i] += dt * ps_.velocity[i];
@@ -501,11 +502,15 @@ void Simulation<Dim>::apply_shifting(Real dt) {
 template <int Dim>
 void Simulation<Dim>::restore_start_state() {
     ps_.position = ps_.position_start;
-    ps_.velocity = ps_.velocity_start;
-    ps_.density = ps_.density_start;
-    // Verlet's v^(n-1) is gone: restart its leapfrog with an Euler step from the restored state.
-    ps_.velocity_previous = ps_.velocity;
-    ps_.density_previous = ps_.density;
+    if (ps_.with_verlet_memory) {
+        // The step kept its start velocity and density as the previous ones (verlet_step). Its
+        // v^(n-1) is gone: the leapfrog restarts with an Euler step from the restored state.
+        ps_.velocity = ps_.velocity_previous;
+        ps_.density = ps_.density_previous;
+    } else {
+        ps_.velocity = ps_.velocity_start;
+        ps_.density = ps_.density_start;
+    }
     verlet_counter_ = 0;
     refresh_pressure();
 }

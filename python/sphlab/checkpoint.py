@@ -17,10 +17,10 @@ import xarray as xr
 from sphlab import io
 
 # Engine arrays that carry state across steps (pressure follows from density).
-STATE_FIELDS = ("position", "velocity", "density", "mass", "smoothing_length", "kind", "body_id", "particle_id",
-                "reference_position", "velocity_previous", "density_previous")
-# Present only when the scene uses the physics that needs them (the SPS closure's lagged stress).
-OPTIONAL_FIELDS = ("sps_stress",)
+STATE_FIELDS = ("position", "velocity", "density", "mass", "smoothing_length", "kind", "body_id", "particle_id")
+# Present only when the scene uses what needs them: moving bodies (their particles' positions at
+# t = 0), the Verlet integrator (its previous step), the SPS closure (its lagged stress).
+OPTIONAL_FIELDS = ("reference_position", "velocity_previous", "density_previous", "sps_stress")
 FORMAT = "sphlab-checkpoint-1"
 
 

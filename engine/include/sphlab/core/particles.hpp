@@ -22,7 +22,10 @@ struct ParticleSet {
     std::vector<std::uint8_t> kind;      // ParticleKind
     std::vector<std::int32_t> body_id;   // index into the body list, -1 for none
     std::vector<std::int64_t> id;        // stable identity; storage order changes when sorted by cell
-    std::vector<Vec<Dim>> reference_position;  // position at t = 0, drives prescribed motion
+    // Position at t = 0, which drives prescribed motion: scenes with moving bodies only (empty
+    // otherwise: 16 B per particle in 2-D, permuted at every sort for nothing).
+    bool with_reference_position = false;
+    std::vector<Vec<Dim>> reference_position;
 
     // Rates from the interaction pass.
     std::vector<Vec<Dim>> acceleration;  // m/s^2 (boundaries: force per unit mass exerted by the fluid)
@@ -36,8 +39,12 @@ struct ParticleSet {
     bool with_sps = false;
     std::vector<SymTensor<Dim>> sps_stress, sps_stress_next;
 
-    // Integrator memory: start-of-step state (symplectic, restore on blow-up) and the
-    // previous step (Verlet's leapfrog).
+    // Integrator memory. position_start: where the step began (the sort's distance test, restore
+    // on blow-up). Symplectic: velocity_start and density_start too (its corrector starts from
+    // them). Verlet: instead velocity_previous and density_previous, its leapfrog's n-1 state,
+    // which hold the step's start velocity and density once the step has run, so the restore
+    // takes them from there (one copy of each, not two).
+    bool with_verlet_memory = false;
     std::vector<Vec<Dim>> position_start, velocity_start, velocity_previous;
     std::vector<Real> density_start, density_previous;
 
@@ -51,7 +58,14 @@ struct ParticleSet {
         fn(acceleration); fn(density_rate); fn(max_viscous_rate);
         if (with_shifting) { fn(concentration_gradient); fn(position_divergence); }
         if (with_sps) fn(sps_stress_next);
-        fn(position_start); fn(velocity_start); fn(density_start);
+        for_each_step_start_array(fn);
+    }
+
+    // The state as the step began, except what the persistent arrays already hold (Verlet).
+    template <class Fn>
+    void for_each_step_start_array(Fn&& fn) {
+        fn(position_start);
+        if (!with_verlet_memory) { fn(velocity_start); fn(density_start); }
     }
 
     // The arrays that carry state from one step to the next; the others are rewritten by the
@@ -59,8 +73,9 @@ struct ParticleSet {
     template <class Fn>
     void for_each_persistent_array(Fn&& fn) {
         fn(position); fn(velocity); fn(density); fn(pressure); fn(mass); fn(smoothing_length);
-        fn(kind); fn(body_id); fn(id); fn(reference_position);
-        fn(velocity_previous); fn(density_previous);
+        fn(kind); fn(body_id); fn(id);
+        if (with_reference_position) fn(reference_position);
+        if (with_verlet_memory) { fn(velocity_previous); fn(density_previous); }
         if (with_sps) fn(sps_stress);
     }
 
@@ -77,8 +92,7 @@ struct ParticleSet {
     // add particles without reallocating (views handed to Python stay backed by live memory).
     void reserve(std::size_t n) {
         for_each_array([n](auto& a) { a.reserve(n); });
-        scratch_vec_.reserve(n); scratch_real_.reserve(n); scratch_u8_.reserve(n);
-        scratch_i32_.reserve(n); scratch_i64_.reserve(n);
+        scratch_vec_.reserve(n); scratch_real_.reserve(n);
         if (with_sps) scratch_sym_.reserve(n);
     }
 
@@ -102,7 +116,10 @@ struct ParticleSet {
     }
 
     // Reorders the persistent arrays so that new index k holds old particle order[k]. Scratch
-    // buffers are kept between calls, so a step allocates nothing.
+    // buffers are kept between calls, so a step allocates nothing. Arrays of vectors and of Real
+    // are gathered into a scratch array of their type, which is then swapped in; the narrower
+    // integer arrays (kind, body_id, id: 13 B per particle) are gathered into the vector
+    // scratch's memory and copied back, rather than each keeping a scratch array of its own.
     // One parallel region for all arrays: at a few thousand particles a step is short enough for
     // a fork and join per array to show. with_step_start: the start-of-step state too (a sort in
     // the middle of a step).
@@ -110,32 +127,41 @@ struct ParticleSet {
         const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(order.size());
         auto arrays = [&](auto&& fn) {
             for_each_persistent_array(fn);
-            if (with_step_start) { fn(position_start); fn(velocity_start); fn(density_start); }
+            if (with_step_start) for_each_step_start_array(fn);
         };
-        arrays([&](auto& a) { scratch(a).resize(a.size()); });
+        scratch_vec_.resize(order.size());
+        scratch_real_.resize(order.size());
+        if (with_sps) scratch_sym_.resize(order.size());
 #pragma omp parallel
         arrays([&](auto& a) {
-            auto& tmp = scratch(a);
+            using T = typename std::decay_t<decltype(a)>::value_type;
+            if constexpr (has_own_scratch<T>) {
+                auto& tmp = scratch(a);
 #pragma omp for schedule(static)
-            for (std::ptrdiff_t k = 0; k < n; ++k) tmp[k] = a[order[k]];
+                for (std::ptrdiff_t k = 0; k < n; ++k) tmp[k] = a[order[k]];
 #pragma omp single
-            a.swap(tmp);  // (the barrier after it: the next array of this type reuses tmp)
+                a.swap(tmp);  // (the barrier after it: the next array of this type reuses tmp)
+            } else {
+                static_assert(sizeof(T) <= sizeof(Vec<Dim>) && std::is_trivially_copyable_v<T>);
+                T* tmp = reinterpret_cast<T*>(scratch_vec_.data());
+#pragma omp for schedule(static)
+                for (std::ptrdiff_t k = 0; k < n; ++k) tmp[k] = a[order[k]];
+#pragma omp for schedule(static)
+                for (std::ptrdiff_t k = 0; k < n; ++k) a[k] = tmp[k];
+            }
         });
     }
 
 private:
+    template <class T>
+    static constexpr bool has_own_scratch =
+        std::is_same_v<T, Vec<Dim>> || std::is_same_v<T, Real> || std::is_same_v<T, SymTensor<Dim>>;
     std::vector<Vec<Dim>> scratch_vec_;
     std::vector<Real> scratch_real_;
-    std::vector<std::uint8_t> scratch_u8_;
-    std::vector<std::int32_t> scratch_i32_;
-    std::vector<std::int64_t> scratch_i64_;
     std::vector<SymTensor<Dim>> scratch_sym_;
     std::vector<SymTensor<Dim>>& scratch(std::vector<SymTensor<Dim>>&) { return scratch_sym_; }
     std::vector<Vec<Dim>>& scratch(std::vector<Vec<Dim>>&) { return scratch_vec_; }
     std::vector<Real>& scratch(std::vector<Real>&) { return scratch_real_; }
-    std::vector<std::uint8_t>& scratch(std::vector<std::uint8_t>&) { return scratch_u8_; }
-    std::vector<std::int32_t>& scratch(std::vector<std::int32_t>&) { return scratch_i32_; }
-    std::vector<std::int64_t>& scratch(std::vector<std::int64_t>&) { return scratch_i64_; }
 };
 
 }  // namespace sphlab
