@@ -54,6 +54,7 @@ def test_prescribed_motion_is_followed_exactly(motion):
     t = 0.07
     sim.advance(t)
     f = sim.fields()
+    assert "reference_position" in f  # kept, and permuted with every sort, for moving bodies only
     order = np.argsort(f["particle_id"])
     pos = f["position"][order][f["body_id"][order] == 0]
     c = np.array([0.25, 0.3])

@@ -2,6 +2,7 @@
 bitwise reproducibility for a fixed thread count, and clear errors."""
 
 import dataclasses
+import os
 import threading
 import time
 
@@ -81,3 +82,32 @@ def test_phase_timings_are_disjoint_parts_of_the_run(integrator):
     assert all(v >= 0.0 for v in t.values())
     assert sum(t.values()) <= elapsed * 1.001 + 1e-4
     assert t["interaction"] > t["integration"]  # pair loops dominate a step, as in Table 6.2
+
+
+def test_default_threads_follow_omp_num_threads(monkeypatch):
+    from sphlab.engine import default_threads
+    from sphlab.errors import SceneError
+
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    assert default_threads() == 3
+    monkeypatch.setenv("OMP_NUM_THREADS", "2,1")  # nested levels: the outer one
+    assert default_threads() == 2
+    monkeypatch.delenv("OMP_NUM_THREADS")
+    assert default_threads() == len(os.sched_getaffinity(0))
+    for bad in ("0", "many"):
+        monkeypatch.setenv("OMP_NUM_THREADS", bad)
+        with pytest.raises(SceneError, match="OMP_NUM_THREADS"):
+            default_threads()
+
+
+def test_storage_holds_only_what_the_scene_needs():
+    # Verlet keeps its previous step (also the step's start state), the symplectic scheme none;
+    # no body moves here, so neither keeps reference positions.
+    fields = {}
+    for integrator in ("verlet", "symplectic"):
+        scene = hydrostatic_tank(end_time=0.01)
+        scene = dataclasses.replace(scene, physics=dataclasses.replace(scene.physics, integrator=integrator))
+        fields[integrator] = build_simulation(scene, threads=1).simulation.fields()
+        assert "reference_position" not in fields[integrator]
+    assert {"velocity_previous", "density_previous"} <= set(fields["verlet"])
+    assert not {"velocity_previous", "density_previous"} & set(fields["symplectic"])

@@ -53,6 +53,7 @@ class Variant:
     inviscid: bool = False  # scene variant: no viscosity, no density diffusion (default build)
     physics: tuple[tuple[str, Any], ...] = ()  # scene variant: Physics fields replaced (default build)
     commit: str = ""  # build variant: the engine of an earlier git commit (a lever measured against its past)
+    cmake: tuple[tuple[str, str], ...] = ()  # build variant: CMake definitions besides SPHLAB_EXTRA_FLAGS
 
 
 VARIANTS: dict[str, Variant] = {
@@ -70,6 +71,11 @@ VARIANTS: dict[str, Variant] = {
     "cell_scan_per_step": Variant("i", "the engine before the half-pair list (commit 9b3d558): every pass scans the "
                                        "cells' half stencil for its neighbours (AVX2 distance test in 2-D), instead of "
                                        "the candidates listed at the last sort", commit="9b3d558"),
+    "before_storage_trim": Variant("d", "the engine before the storage trim (commit 47a61c2): reference_position for "
+                                        "every scene, both the step's start velocity/density and Verlet's previous "
+                                        "ones, a scratch array per integer type", commit="47a61c2"),
+    "no_lto": Variant("a", "no link-time optimisation (CMAKE_INTERPROCEDURAL_OPTIMIZATION=OFF: pybind11 then "
+                           "adds no -flto), for the build time", cmake=(("CMAKE_INTERPROCEDURAL_OPTIMIZATION", "OFF"),)),
     "march_native": Variant("a", "-march=native (AVX-512 on this CPU) instead of portable x86-64", "-march=native"),
     "fast_math": Variant("b", "-ffast-math", "-ffast-math"),
     "cell_index_only": Variant("d", "particles stay in storage order, the cell list holds their indices (one "
@@ -139,13 +145,14 @@ def extension_path(site: Path) -> Path | None:
 
 def own_build(v: Variant) -> bool:
     """Whether the variant runs its own engine build (else the default one, with a scene change)."""
-    return bool(v.flags or v.commit)
+    return bool(v.flags or v.commit or v.cmake)
 
 
 def build_variant(name: str, root: Path, scratch: Path) -> Path:
     """The variant's extension, built with pip into scratch/<name>/site unless up to date."""
     v = VARIANTS[name]
     key = f"commit {v.commit}:{v.flags}" if v.commit else f"{source_digest(root)}:{v.flags}"
+    key += "".join(f":{k}={value}" for k, value in v.cmake)
     base = scratch / name
     site, stamp = base / "site", base / "stamp"
     if stamp.exists() and stamp.read_text() == key and extension_path(site):
@@ -163,7 +170,8 @@ def build_variant(name: str, root: Path, scratch: Path) -> Path:
         root = tree
     cmd = [sys.executable, "-m", "pip", "install", "--no-build-isolation", "--no-deps", "-q", "--upgrade",
            "--target", str(site), "-C", f"build-dir={base / 'build'}",
-           "-C", f"cmake.define.SPHLAB_EXTRA_FLAGS={v.flags}", str(root)]
+           "-C", f"cmake.define.SPHLAB_EXTRA_FLAGS={v.flags}",
+           *[arg for k, value in v.cmake for arg in ("-C", f"cmake.define.{k}={value}")], str(root)]
     print(f"building {name} ({v.flags or 'release flags'}): {shlex.join(cmd)}", flush=True)
     start = time.perf_counter()
     subprocess.run(cmd, check=True)

@@ -170,11 +170,27 @@ def make_config(scene: Scene, threads: int):
     return cfg
 
 
+def default_threads() -> int:
+    """Threads of a simulation built without a thread count: ``OMP_NUM_THREADS`` where it is set
+    (the OpenMP convention, e.g. one per test worker), else the CPUs this process may run on."""
+    value = os.environ.get("OMP_NUM_THREADS", "").split(",")[0].strip()
+    if value:
+        try:
+            if int(value) > 0:
+                return int(value)
+        except ValueError:
+            pass
+        raise SceneError(f"OMP_NUM_THREADS={os.environ['OMP_NUM_THREADS']!r} is not a positive thread count: "
+                         "unset it or give e.g. OMP_NUM_THREADS=2")
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
 def build_simulation(scene: Scene, threads: int | None = None) -> EngineHandle:
-    """Validate ``scene`` and construct the engine simulation (particles in scene order)."""
+    """Validate ``scene`` and construct the engine simulation (particles in scene order).
+    ``threads``: OpenMP threads, default :func:`default_threads`."""
     scene.validate()
     dim = scene.dimension
-    threads = int(threads or os.cpu_count() or 1)
+    threads = int(threads or default_threads())
     mass = scene.physics.reference_density * scene.particle_spacing ** dim
     pos, vel, kind, body = [], [], [], []
     for f in scene.fluids:
