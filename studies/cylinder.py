@@ -30,6 +30,13 @@ from sphlab.provenance import run_parameters
 from sphlab.scene import (Body, Domain, Fluid, Inlet, LaminarViscosity, Outlet, Output, Physics, PointProbes, Scene,
                           Shifting, SoundSpeed, Wall)
 
+# The smoke run (D/dx = 6, 20 D/U) ends as the wake starts to shed: whether it sheds, and so St,
+# the lift and the separation angle, turn on round-off. Measured (2026-12-20): with upstream_D 4
+# + 1e-6, 2e-6 and 3e-6 the engine of commit 7df4465 gave shedding 1 / 0 / 0 (St 0.32, 2.89 and
+# 2.21 where none), and the stored run's St 0.22 became 2.88 with the half-pair loop's summation
+# order. The smoke-preset regression values leave them out (the drag and the fields stay pinned).
+REGRESSION_SKIP = ("shedding*", "strouhal*", "cl_*", "separation_angle_deg", "comparison:strouhal*", "comparison:cl_*")
+
 PRESETS: dict[str, dict[str, Any]] = {
     "smoke": {"Re": 100.0, "resolution": 6, "upstream_D": 4.0, "downstream_D": 6.0, "height_D": 5.0, "end_T": 20.0},
     # Blockage D/H = 1/8, D/dx = 10: coarse; stated in the output.

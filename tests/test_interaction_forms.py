@@ -4,9 +4,10 @@ sums over all its neighbours), on the same developed state of every kind of scen
 loop covers. Each rate (acceleration, continuity plus diffusion rate, the largest viscous rate,
 and with shifting the concentration gradient and position divergence) must agree to round-off:
 the largest difference over the largest magnitude below 1e-11 (measured: 0 to 5e-13, the largest
-for the near-zero concentration gradient of the Taylor-Green lattice). Scenes
-the half-pair loop does not cover (open boundaries, symmetry plane, SPS) run the gather loop
-itself: there the difference is exactly zero."""
+for the near-zero concentration gradient of the Taylor-Green lattice). The open-boundary scenes
+(inflow and outflow buffers, walls at an outlet, with and without shifting and bodies) check the
+one-sided rules the half-pair loop applies to each end of a pair. Scenes the half-pair loop does
+not cover (symmetry plane, SPS) run the gather loop itself: there the difference is exactly zero."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from sphlab import geometry
+from sphlab import geometry, study
 from sphlab.bench import dambreak_3d_scene, still_water_scene
 from sphlab.engine import build_simulation
 from sphlab.scene import ArtificialViscosity, Body, LaminarViscosity, Physics, SPSViscosity
@@ -46,6 +47,25 @@ def _sps_taylor_green():
     return scene
 
 
+def _study_smoke(name: str, **overrides):
+    mod = study.load(name)
+    return mod.build({**getattr(mod, "DEFAULTS", {}), **mod.PRESETS["smoke"], **overrides})
+
+
+# Open-boundary scenes and the fraction of their end time compared at, where each has inflow
+# buffers and (except the periodic channel) outflow particles or walls at an outlet.
+OPEN_SCENES = {
+    "open_channel_periodic": (lambda: open_channel(dx=0.02, end_time=0.1), 0.02),
+    "open_channel_walls_extrapolated": (lambda: open_channel(dx=0.02, end_time=0.1, walls=True,
+                                                             outlet_mode="extrapolate"), 0.05),
+    "plane_jet_shifting": (lambda: _study_smoke("jet", case="plane"), None),
+    "square_jet_3d": (lambda: _study_smoke("jet", case="square-flat"), None),
+    "cylinder_body_shifting": (lambda: _study_smoke("cylinder"), None),
+    "cube_3d_body_shifting": (lambda: _study_smoke("cube"), None),
+}
+OPEN_SCENE_FRACTION = {"plane_jet_shifting": 0.15, "square_jet_3d": 0.1, "cylinder_body_shifting": 0.05,
+                       "cube_3d_body_shifting": 0.03}
+
 HALF_PAIR_SCENES = {
     "dambreak_artificial_diffusion": (lambda: _dambreak(), 0.3),
     "dambreak_inviscid": (lambda: _dambreak(viscosity=None, density_diffusion=None), 0.3),
@@ -58,7 +78,6 @@ HALF_PAIR_SCENES = {
     "still_water_3d": (lambda: still_water_scene(12, "symplectic"), 0.02),
 }
 GATHER_SCENES = {
-    "open_channel": (lambda: open_channel(dx=0.02, end_time=0.1), 0.02),
     "sps_taylor_green": (_sps_taylor_green, 0.02),
 }
 
@@ -84,3 +103,18 @@ def test_scenes_the_half_pairs_do_not_cover_run_the_gather_loop(name: str) -> No
     make, t = GATHER_SCENES[name]
     diff = _difference(make, t)
     assert all(v == 0.0 for v in diff.values()), diff
+
+
+@pytest.mark.parametrize("name", list(OPEN_SCENES))
+def test_half_pairs_hold_the_open_boundary_rules(name: str) -> None:
+    make, t = OPEN_SCENES[name]
+    scene = make()
+    sim = build_simulation(scene, 2).simulation
+    sim.advance(t if t is not None else OPEN_SCENE_FRACTION[name] * scene.end_time)
+    kinds = np.bincount(sim.fields()["kind"], minlength=5)
+    assert kinds[3] > 0, "the comparison needs inflow buffer particles"
+    diff = sim.interaction_forms_difference()
+    bad = {k: v for k, v in diff.items() if not v < TOLERANCE}
+    assert not bad, bad
+    if name != "open_channel_periodic":  # (a uniform periodic stream: both forms cancel exactly)
+        assert any(v > 0 for v in diff.values()), "the two forms sum in different orders: some round-off is expected"

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
-from sphlab.bench_processes import load_engine, side_by_side_runs, with_physics
+from sphlab.bench_processes import STUDY_SCENES, load_engine, side_by_side_runs, timed_scene, with_physics
 
 # The source tree the variants are built from: the working directory (make runs in the checkout),
 # else the tree this file lies in when imported from a checkout.
@@ -74,6 +74,9 @@ VARIANTS: dict[str, Variant] = {
     "before_storage_trim": Variant("d", "the engine before the storage trim (commit 47a61c2): reference_position for "
                                         "every scene, both the step's start velocity/density and Verlet's previous "
                                         "ones, a scratch array per integer type", commit="47a61c2"),
+    "open_boundaries_gather": Variant("i", "the engine before open-boundary scenes ran the half-pair loop (commit "
+                                           "7df4465): buffers and walls at outlets sent the whole pass to the gather "
+                                           "loop", commit="7df4465"),
     "no_lto": Variant("a", "no link-time optimisation (CMAKE_INTERPROCEDURAL_OPTIMIZATION=OFF: pybind11 then "
                            "adds no -flto), for the build time", cmake=(("CMAKE_INTERPROCEDURAL_OPTIMIZATION", "OFF"),)),
     "march_native": Variant("a", "-march=native (AVX-512 on this CPU) instead of portable x86-64", "-march=native"),
@@ -239,11 +242,7 @@ def worker(spec: dict[str, Any]) -> None:
     if spec["mode"] == "accuracy":
         out.update(accuracy_numbers(spec.get("state_file"), spec.get("physics")))
     else:
-        if spec.get("dim", 2) == 3:
-            scene = bench.dambreak_3d_scene(spec["resolution"], "verlet")
-        else:
-            scene = bench.dambreak_scene(spec["resolution"], "verlet", spec["inviscid"])
-        scene = with_physics(scene, spec.get("physics", {}))
+        scene = timed_scene(spec)
         out["timings"] = []
         for t in spec["threads"]:
             idle = wait_idle(t - 0.3, spec["wait"])
@@ -343,9 +342,11 @@ def markdown(report: dict[str, Any]) -> str:
     res, acc = report["results"], report.get("accuracy", {})
     base_acc = acc.get("default")
     lines = ["# Engine levers, one by one (ratios from one run)", "",
-             f"Scene: {report.get('dim', 2)}-D dam break of `sphlab.bench`, N = {report['particles']}, h/dx = 1.3, "
-             "Verlet, full physics "
-             f"unless stated; " + (
+             (f"Scene: {report.get('dim', 2)}-D dam break of `sphlab.bench`, N = {report['particles']}, h/dx = 1.3, "
+              "Verlet, full physics unless stated; " if report.get("scene", "dambreak") == "dambreak" else
+              f"Scene: `{report['scene']}`, the smoke preset's scene of the study "
+              f"{STUDY_SCENES[report['scene']][0]} {STUDY_SCENES[report['scene']][1]}, N = {report['particles']} "
+              "at the start; ") + (
                  f"{report['steps'] * report['repeats']} timed steps after {report['warmup']} warm-up steps, every "
                  f"variant's build in its own process and all advanced in turn {report.get('chunk_steps')} steps at "
                  "a time (side by side: the host's drift hits them alike)" if report.get("side_by_side") else
@@ -496,6 +497,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help=f"comma-separated, default all: {','.join(VARIANTS)} (default is always included)")
     ap.add_argument("--source", default=ROOT, type=Path, help="source tree to build the variants from")
     ap.add_argument("--scratch", default=SCRATCH, type=Path)
+    ap.add_argument("--scene", default="dambreak", choices=("dambreak", *STUDY_SCENES),
+                    help="the timed scene: the dam break (default; --dim, --size) or a study's smoke scene "
+                         "(sphlab.bench_processes.STUDY_SCENES; use with --no-accuracy)")
     ap.add_argument("--size", type=float, default=1e5, help="dam-break particles (default 1e5)")
     ap.add_argument("--dim", type=int, choices=(2, 3), default=2,
                     help="the 2-D dam break (default) or the 3-D one of sphlab.bench (full physics only)")
@@ -554,6 +558,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     spread: dict[str, float] = {}
     if args.side_by_side:
         specs = {n: {"variant": n, "extension": ext[n], "resolution": r, "inviscid": VARIANTS[n].inviscid,
+                     "scene": args.scene,
                      "physics": dict(VARIANTS[n].physics), "dim": args.dim, "threads": threads, "warmup": warmup}
                  for n in names}
         results, runs = side_by_side_runs(names, specs, threads, args.steps * args.repeats, args.chunk_steps)
@@ -564,7 +569,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         for rep in range(args.repeats):
             order = names[rep % len(names):] + names[:rep % len(names)]  # rotate who goes first
             for n in order:
-                spec = {"mode": "timing", "variant": n, "extension": ext[n], "resolution": r, "inviscid":
+                spec = {"mode": "timing", "variant": n, "extension": ext[n], "resolution": r, "scene": args.scene,
+                        "inviscid":
                         VARIANTS[n].inviscid, "physics": dict(VARIANTS[n].physics), "dim": args.dim, "threads": threads,
                         "steps": args.steps, "warmup": warmup, "wait": args.wait_idle}
                 res = call_worker(spec)
@@ -582,7 +588,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             results[n][str(t)]["ratio"] = results[n][str(t)]["wall_time"] / results["default"][str(t)]["wall_time"]
     accuracy = {} if args.no_accuracy else accuracy_checks(names, ext, args.scratch)
     report = {"command": "python -m sphlab.bench_levers " + " ".join(argv if argv is not None else sys.argv[1:]),
-              "particles": results["default"][str(threads[0])]["particles"], "dim": args.dim, "steps": args.steps, "warmup": warmup,
+              "particles": results["default"][str(threads[0])]["particles"], "scene": args.scene, "dim": args.dim, "steps": args.steps, "warmup": warmup,
               "repeats": args.repeats, "side_by_side": args.side_by_side, "chunk_steps": args.chunk_steps,
               "threads": threads, "results": results, "runs": runs, "accuracy": accuracy,
               "flags": {n: VARIANTS[n].flags for n in names},

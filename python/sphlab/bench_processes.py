@@ -38,6 +38,36 @@ def load_engine(extension: str) -> Any:
     return mod
 
 
+# Study scenes a variant can be timed on besides the dam break (``spec["scene"]``): the smoke
+# preset's scene of the study, with these parameters. They exercise what the dam break does not:
+# open-boundary buffers and walls at outlets, shifting, bodies.
+STUDY_SCENES = {
+    "square_jet": ("jet", {"case": "square-flat"}),  # 3-D, ~5 000 particles, shifting
+    "plane_jet": ("jet", {"case": "plane"}),         # 2-D
+    "cylinder": ("cylinder", {}),                     # 2-D, a body in an open channel
+    "cube": ("cube", {}),                             # 3-D, a body in an open channel
+}
+
+
+def timed_scene(spec: dict[str, Any]) -> Any:
+    """The scene a timing spec names: ``spec["scene"]`` from :data:`STUDY_SCENES`, else the dam break
+    of :mod:`sphlab.bench` (``dim``, ``resolution``, ``inviscid``), with ``physics`` replaced."""
+    from sphlab import bench, study
+
+    name = spec.get("scene", "dambreak")
+    if name in STUDY_SCENES:
+        study_name, overrides = STUDY_SCENES[name]
+        mod = study.load(study_name)
+        scene = mod.build({**getattr(mod, "DEFAULTS", {}), **mod.PRESETS["smoke"], **overrides})
+    elif name != "dambreak":
+        raise ValueError(f"scene {name!r}: expected 'dambreak' or one of {sorted(STUDY_SCENES)}")
+    elif spec.get("dim", 2) == 3:
+        scene = bench.dambreak_3d_scene(spec["resolution"], "verlet")
+    else:
+        scene = bench.dambreak_scene(spec["resolution"], "verlet", spec["inviscid"])
+    return with_physics(scene, spec.get("physics", {}))
+
+
 def with_physics(scene: Any, physics: dict[str, Any]) -> Any:
     """``scene`` with the Physics fields in ``physics`` replaced (a scene variant)."""
     if physics:
@@ -46,19 +76,14 @@ def with_physics(scene: Any, physics: dict[str, Any]) -> Any:
 
 
 def chunk_worker(spec: dict[str, Any]) -> None:
-    """Subprocess side of :func:`side_by_side_runs`: build the scene's simulation (the dam break of
-    :mod:`sphlab.bench`) at every thread count, warm them up, print READY, then for each line
+    """Subprocess side of :func:`side_by_side_runs`: build the scene's simulation (:func:`timed_scene`)
+    at every thread count, warm them up, print READY, then for each line
     "THREADS STEPS" on stdin advance that simulation STEPS steps and print its wall time; an empty
     line ends it, with the records on a RESULT line."""
     load_engine(spec["extension"])
-    from sphlab import bench  # after load_engine: the variant's engine, not the installed one
-    from sphlab.bench_timing import TimedVariant
+    from sphlab.bench_timing import TimedVariant  # after load_engine: the variant's engine
 
-    if spec.get("dim", 2) == 3:
-        scene = bench.dambreak_3d_scene(spec["resolution"], "verlet")
-    else:
-        scene = bench.dambreak_scene(spec["resolution"], "verlet", spec["inviscid"])
-    scene = with_physics(scene, spec.get("physics", {}))
+    scene = timed_scene(spec)
     timed = {t: TimedVariant(scene, t, 1, spec["warmup"]) for t in spec["threads"]}
     print("READY", flush=True)
     for line in sys.stdin:

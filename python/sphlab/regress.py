@@ -94,7 +94,8 @@ def run_smoke(name: str, threads: int | None = None) -> dict[str, xr.Dataset]:
 def quantities(results: dict[str, xr.Dataset], skip: tuple[str, ...] = ()) -> dict[str, float]:
     """The regression quantities of one run (0-d numeric derived variables, comparison ``ours``
     as ``comparison:<metric>``), less the names matching a ``skip`` pattern (fnmatch: a study's
-    ``REGRESSION_SKIP``, for wall-clock measurements that no stored value can pin)."""
+    ``REGRESSION_SKIP``, for wall-clock measurements and smoke-run quantities that round-off moves
+    beyond any tolerance, which no stored value can pin)."""
     out: dict[str, float] = {}
     derived = results["derived"]
     for key, var in derived.data_vars.items():

@@ -1,8 +1,9 @@
 // The interaction pass in gather form: one loop over particles, each summing over all its
 // neighbours (every pair evaluated from both ends, no write conflicts), fusing every pairwise term
-// the scene needs; terms a scene does not use are removed at compile time. It holds the one-sided
-// rules of open-boundary buffers, symmetry planes and walls at outlets, and the SPS closure;
-// other scenes run its half-pair form (interaction_half_pairs.hpp), the same equations.
+// the scene needs; terms a scene does not use are removed at compile time. It states the
+// one-sided rules of open-boundary buffers and walls at outlets (which the half-pair form applies
+// to each end of a pair), and runs the scenes with a symmetry plane (mirror images) or the SPS
+// closure; other scenes run its half-pair form (interaction_half_pairs.hpp), the same equations.
 #pragma once
 
 #include <algorithm>
@@ -166,6 +167,7 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
                 if (fluid_i) grad_u += velocity_gradient_term<Dim>(m_j / rho[j], u_ij, grad_w);
             }
             if constexpr (F::shifting) {
+                if (!fluid_i) return;  // only fluid shifts (bodies reach here for their force)
                 const Real volume_j = m_j / rho[j];
                 const Real weight = anticlump_weight(kernel.value(std::sqrt(r2)) * pc.inv_w_dx, prm.shifting_anticlump);
                 grad_c += (volume_j * weight) * grad_w;

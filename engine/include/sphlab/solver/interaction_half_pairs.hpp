@@ -6,9 +6,10 @@
 // the threads never write to the same particle at once, and every particle receives its terms in
 // the same order on any number of threads: results do not depend on the thread count, bitwise, as
 // with the gather loop.
-// Scope: fluid, fixed and moving walls and bodies; no, artificial or laminar viscosity; density
-// diffusion; shifting. A scene with open-boundary buffers, a symmetry plane, walls at an outlet
-// or the SPS closure runs the gather loop, which holds those one-sided rules.
+// Scope: fluid, fixed and moving walls and bodies, open-boundary buffers and walls at an outlet
+// (their one-sided rules, as the gather loop states them, applied to each end of a pair); no,
+// artificial or laminar viscosity; density diffusion; shifting. A scene with a symmetry plane
+// (mirror images of the neighbours) or the SPS closure runs the gather loop.
 // SPHLAB_HALF_PAIRS=0 (benchmark variant, python -m sphlab.bench_levers) runs the gather loop always.
 #pragma once
 
@@ -34,26 +35,51 @@ namespace sphlab {
 template <class F>
 inline constexpr bool half_pairs_support = SPHLAB_HALF_PAIRS && F::viscosity != ViscosityType::laminar_sps;
 
-// Whether the scene needs the gather loop's one-sided rules (see the scope above).
+// Whether the scene needs the gather loop (see the scope above).
 template <int Dim>
-bool needs_gather_loop(const ParticleSet<Dim>& ps, const InteractionParams<Dim>& prm) {
-    if (prm.symmetry_axis >= 0 || !prm.wall_cuts.empty()) return true;
+bool needs_gather_loop(const InteractionParams<Dim>& prm) { return prm.symmetry_axis >= 0; }
+
+// Whether some pair may be one-sided: open-boundary buffers (they change kind between sorts, so
+// the list keeps all their pairs) or walls at an outlet.
+template <int Dim>
+bool has_one_sided_pairs(const ParticleSet<Dim>& ps, const InteractionParams<Dim>& prm) {
+    if (!prm.wall_cuts.empty()) return true;
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps.size());
     const std::uint8_t* kind = ps.kind.data();
     bool buffers = false;
 #pragma omp parallel for schedule(static) reduction(|| : buffers)
-    for (std::ptrdiff_t i = 0; i < n; ++i) buffers = buffers || is_inflow(kind[i]) || is_outflow(kind[i]);
+    for (std::ptrdiff_t i = 0; i < n; ++i) buffers = buffers || is_buffer(kind[i]);
     return buffers;
 }
+
+// What one end of a pair receives from the other, by kind (the gather loop's rules,
+// interaction.hpp): walls and buffers see only fluid, except that inflow particles also see walls
+// and walls see outflow particles (diffusion only); walls at an outlet (WallCut) drop continuity.
+struct PairEnd {
+    bool fluid, wall, inflow, outflow, cut, diffuse, force;
+
+    template <int Dim>
+    static PairEnd of(std::uint8_t kind, std::int32_t body, bool cut, const InteractionParams<Dim>& prm) {
+        PairEnd e{is_fluid(kind), is_wall(kind), is_inflow(kind), is_outflow(kind), cut, false, false};
+        e.diffuse = e.fluid || (e.wall && (prm.wall_density_diffusion || cut));
+        e.force = e.fluid || body >= 0;
+        return e;
+    }
+    bool sees(const PairEnd& other) const { return fluid || other.fluid || (inflow && other.wall) || (wall && other.outflow); }
+    bool continuity() const { return !cut; }
+    bool diffuses_from(const PairEnd& other) const { return diffuse && (other.fluid || (wall && other.outflow)); }
+    bool pushed_by(const PairEnd& other) const { return force && !(wall && other.outflow); }
+};
 
 template <int Dim, class Kernel, class F>
 void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& cells,
                                      const InteractionParams<Dim>& prm) {
     static_assert(half_pairs_support<F>);
-    if (needs_gather_loop(ps, prm)) {
+    if (needs_gather_loop(prm)) {
         compute_interactions<Dim, Kernel, F>(ps, cells, prm);
         return;
     }
+    const bool one_sided = has_one_sided_pairs(ps, prm);
     const Kernel kernel(prm.h);
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps.size());
     const PairConstants pc = pair_constants(prm, kernel);
@@ -71,16 +97,19 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     constexpr int W = F::shifting ? 2 * Dim + 3 : Dim + 2;
     // (thread_local: see compute_interactions.)
     static thread_local std::vector<Real> p_over_rho2, sums;
-    // The half stencil's candidates from the last sort (walls and bodies keep only fluid ones:
-    // they see only fluid), built by the first pass after each sort.
+    static thread_local std::vector<std::uint8_t> wall_cut;
+    // The half stencil's candidates from the last sort, built by the first pass after each sort;
+    // two walls never interact (a wall or body sees only fluid, and outflow particles).
     static thread_local HalfPairList<Dim> this_threads_list;
     this_threads_list.update(cells, pos,
-                             [kind](std::uint32_t k, std::uint32_t q) { return is_fluid(kind[k]) || is_fluid(kind[q]); });
+                             [kind](std::uint32_t k, std::uint32_t q) { return !(is_wall(kind[k]) && is_wall(kind[q])); });
     const HalfPairList<Dim>& list = this_threads_list;  // the caller's, also in the parallel region
     p_over_rho2.resize(ps.size());
     sums.resize(ps.size() * W);
+    if (!prm.wall_cuts.empty()) wall_cut.resize(ps.size());
     Real* pr2 = p_over_rho2.data();
     Real* sum = sums.data();
+    std::uint8_t* cut = prm.wall_cuts.empty() ? nullptr : wall_cut.data();
     const ColourTiles<Dim>& tiles = cells.tiles();
 
     const Real support2 = cells.support_squared();
@@ -101,6 +130,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
             const bool fluid_i = is_fluid(kind[i]);
             const auto candidates = list.of(i);
             if (!fluid_i && candidates.count == 0) return;  // a wall with no fluid in reach
+            const PairEnd end_i = PairEnd::of(kind[i], body[i], cut && cut[i], prm);
             PairOrigin<Dim> o;
             o.velocity = vel[i];
             o.density = rho[i];
@@ -108,12 +138,52 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
             o.p_over_rho2 = pr2[i];
             o.volume = o.mass / o.density;
             o.fluid = fluid_i;
-            o.force = fluid_i || body[i] >= 0;
-            o.diffuse = fluid_i || prm.wall_density_diffusion;
+            o.force = end_i.force;
+            o.diffuse = end_i.diffuse;
             Vec<Dim> acc_i = Vec<Dim>::Zero(), grad_c_i = Vec<Dim>::Zero();
             Real drho_i = 0.0, visc_i = 0.0, divergence_i = 0.0;
+            // A pair where one end may not see the other (open boundaries): each end takes what
+            // its kind receives (PairEnd).
+            auto add_one_sided = [&](int k) {
+                const std::uint32_t j = static_cast<std::uint32_t>(batch.j[k]);
+                const PairEnd end_j = PairEnd::of(kind[j], body[j], cut && cut[j], prm);
+                Real* sum_j = sum + static_cast<std::size_t>(j) * W;
+                if (end_i.sees(end_j)) {
+                    if (end_i.continuity()) drho_i += batch.drho_i[k];
+                    visc_i = std::max(visc_i, batch.rate[k]);
+                    if constexpr (F::density_diffusion)
+                        if (end_i.diffuses_from(end_j)) drho_i += batch.diffusion_i[k];
+                    if (end_i.pushed_by(end_j))
+                        for (int d = 0; d < Dim; ++d) acc_i[d] += batch.acc_i[d][k];
+                    if constexpr (F::shifting) {
+                        if (fluid_i) {
+                            for (int d = 0; d < Dim; ++d) grad_c_i[d] += batch.grad_c_i[d][k];
+                            divergence_i -= batch.div_i[k];
+                        }
+                    }
+                }
+                if (end_j.sees(end_i)) {
+                    if (end_j.continuity()) sum_j[DRHO] += batch.drho_j[k];
+                    sum_j[VISC] = std::max(sum_j[VISC], batch.rate[k]);
+                    if constexpr (F::density_diffusion)
+                        if (end_j.diffuses_from(end_i)) sum_j[DRHO] += batch.diffusion_j[k];
+                    if (end_j.pushed_by(end_i))
+                        for (int d = 0; d < Dim; ++d) sum_j[ACC + d] -= batch.acc_j[d][k];
+                    if constexpr (F::shifting) {
+                        if (end_j.fluid) {
+                            for (int d = 0; d < Dim; ++d) sum_j[GRAD_C + d] -= batch.grad_c_j[d][k];
+                            sum_j[DIV] -= batch.div_j[k];
+                        }
+                    }
+                }
+            };
             auto flush = [&] {
                 run_vectorised(evaluate, batch, o);
+                if (one_sided) {
+                    for (int k = 0; k < batch.size; ++k) add_one_sided(k);
+                    batch.size = 0;
+                    return;
+                }
                 for (int k = 0; k < batch.size; ++k) {
                     const std::uint32_t j = static_cast<std::uint32_t>(batch.j[k]);
                     const bool fluid_j = is_fluid(kind[j]);
@@ -165,6 +235,12 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
         for (std::ptrdiff_t i = 0; i < n; ++i) {
             pr2[i] = pressure[i] / (rho[i] * rho[i]);
             std::fill(sum + i * W, sum + (i + 1) * W, 0.0);
+            if (cut) {
+                bool c = false;
+                if (is_wall(kind[i]))
+                    for (const auto& wc : prm.wall_cuts) c = c || wc.contains(pos[i]);
+                cut[i] = c;
+            }
         }
         for (std::size_t q = 0; q < tiles.colour_count(); ++q) {
             const std::ptrdiff_t first = tiles.colour_begin(q), last = tiles.colour_begin(q + 1);
