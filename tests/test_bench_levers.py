@@ -21,6 +21,18 @@ def test_which_variants_build_their_own_engine():
     assert bl.own_build(bl.VARIANTS["fast_math"]) and bl.own_build(bl.VARIANTS["before_pair_batch"])
     assert not bl.own_build(bl.VARIANTS["default"]) and not bl.own_build(bl.VARIANTS["sort_every_step"])
     assert all(len(v.commit) in (0, 7, 40) for v in bl.VARIANTS.values())
+    assert bl.own_build(bl.VARIANTS["no_lto"])  # a CMake definition only
+
+
+def test_timed_scenes_are_the_dam_break_or_a_study_smoke_scene():
+    from sphlab.bench_processes import STUDY_SCENES, timed_scene
+
+    jet = timed_scene({"scene": "square_jet"})
+    assert jet.dimension == 3 and jet.open_boundaries
+    assert timed_scene({"scene": "dambreak", "resolution": 10, "inviscid": False}).dimension == 2
+    assert set(STUDY_SCENES) >= {"square_jet", "cylinder", "cube"}
+    with pytest.raises(ValueError, match="square_jet"):
+        timed_scene({"scene": "round_jet"})
 
 
 def test_a_commit_variant_outside_git_history_is_a_clear_error(tmp_path):

@@ -58,7 +58,7 @@ class Variant:
 
 VARIANTS: dict[str, Variant] = {
     "default": Variant("-", "release engine: -O3, portable x86-64, half-pair loop over coloured cells (gather "
-                            "loop for open boundaries, symmetry planes, SPS), each particle's neighbours collected "
+                            "loop for symmetry planes and SPS), each particle's neighbours collected "
                             "into a batch whose pair terms are vectorised (SSE2, and AVX2 where the CPU has it, chosen "
                             "at run time), P/rho^2 pre-pass, particles "
                             "permuted into cell order when a particle may have moved half the cells' skin"),
