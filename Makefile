@@ -22,8 +22,13 @@ $(STAMP): $(VENV)/bin/python $(SOURCES)
 
 install: $(STAMP)
 
+# One pytest worker per CPU (pytest-xdist), each engine run on one thread (OMP_NUM_THREADS, see
+# sphlab.engine.default_threads): the test scenes are small, and run faster on one thread than on
+# two; the workers also overlap the single-threaded analysis and I/O. The tests sharing a study's
+# smoke run stay on one worker (tests/conftest.py). Tests that need threads ask for them.
+TEST_WORKERS ?= auto
 test: $(STAMP)
-	$(PY) -m pytest -q
+	OMP_NUM_THREADS=1 $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
 
 study-%: $(STAMP)
 	$(VENV)/bin/sphlab study $* --preset $(PRESET) --out $(OUT)

@@ -52,3 +52,21 @@ def study_smoke(tmp_path_factory):
 def dambreak_smoke(study_smoke):
     """The dam-break smoke run with figures: ``(out_dir, results)`` (see ``study_smoke``)."""
     return study_smoke("dambreak")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under pytest-xdist (``make test`` runs ``-n auto --dist loadgroup``), the tests that share a
+    study's smoke run go to one worker, so that each smoke preset still runs once per session."""
+    if not config.pluginmanager.hasplugin("xdist"):
+        return
+    from sphlab import study
+
+    names = set(study.available())
+    for item in items:
+        fixtures = set(getattr(item, "fixturenames", ()))
+        if not fixtures & {"study_smoke", "dambreak_smoke"}:
+            continue
+        param = getattr(getattr(item, "callspec", None), "params", {}).get("name")
+        module = item.module.__name__.rsplit(".", 1)[-1].removeprefix("test_")
+        group = param if param in names else module if module in names and "study_smoke" in fixtures else "dambreak"
+        item.add_marker(pytest.mark.xdist_group(f"smoke-{group}"))
