@@ -68,6 +68,15 @@ struct InteractionParams {
     std::vector<WallCut<Dim>> wall_cuts;  // one per outlet
 };
 
+// Whether a particle is a wall next to an outlet (WallCut), for both forms of the loop.
+template <int Dim>
+bool is_cut_wall(std::uint8_t kind, const Vec<Dim>& x, const InteractionParams<Dim>& prm) {
+    if (!is_wall(kind)) return false;
+    for (const auto& cut : prm.wall_cuts)
+        if (cut.contains(x)) return true;
+    return false;
+}
+
 // The per-pass constants of the pair terms, shared by both forms of the loop.
 struct PairConstants {
     Real eta2;           // (0.1 h)^2, Eq. 2.36
@@ -130,9 +139,7 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
         Vec<Dim> grad_c = Vec<Dim>::Zero();
         Real drho = 0.0, drho_diffusion = 0.0, visc_rate = 0.0, divergence = 0.0;
         const bool wall_i = is_wall(kind[i]);
-        bool cut_i = false;  // a wall particle next to an outlet (WallCut)
-        if (wall_i)
-            for (const auto& cut : prm.wall_cuts) cut_i = cut_i || cut.contains(pos[i]);
+        const bool cut_i = is_cut_wall(kind[i], pos[i], prm);
         const bool diffuse_i = fluid_i || (wall_i && (prm.wall_density_diffusion || cut_i));
 
         Tensor<Dim> grad_u = Tensor<Dim>::Zero();

@@ -235,12 +235,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
         for (std::ptrdiff_t i = 0; i < n; ++i) {
             pr2[i] = pressure[i] / (rho[i] * rho[i]);
             std::fill(sum + i * W, sum + (i + 1) * W, 0.0);
-            if (cut) {
-                bool c = false;
-                if (is_wall(kind[i]))
-                    for (const auto& wc : prm.wall_cuts) c = c || wc.contains(pos[i]);
-                cut[i] = c;
-            }
+            if (cut) cut[i] = is_cut_wall(kind[i], pos[i], prm);
         }
         for (std::size_t q = 0; q < tiles.colour_count(); ++q) {
             const std::ptrdiff_t first = tiles.colour_begin(q), last = tiles.colour_begin(q + 1);
