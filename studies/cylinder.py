@@ -35,6 +35,9 @@ from sphlab.scene import (Body, Domain, Fluid, Inlet, LaminarViscosity, Outlet, 
 # + 1e-6, 2e-6 and 3e-6 the engine of commit 7df4465 gave shedding 1 / 0 / 0 (St 0.32, 2.89 and
 # 2.21 where none), and the stored run's St 0.22 became 2.88 with the half-pair loop's summation
 # order. The smoke-preset regression values leave them out (the drag and the fields stay pinned).
+# The drag's amplitude moves too: 0.476 / 0.490 / 0.510 sorting every step (upstream_D 4, + 1e-6,
+# + 2e-6) and 0.449 / 0.450 / 0.497 sorting when due (commit after a98b57a), so its stored
+# tolerance is 15 % (regression/cylinder.json), the mean drag's 5 % (2.47-2.53 in those runs).
 REGRESSION_SKIP = ("shedding*", "strouhal*", "cl_*", "separation_angle_deg", "comparison:strouhal*", "comparison:cl_*")
 
 PRESETS: dict[str, dict[str, Any]] = {

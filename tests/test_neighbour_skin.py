@@ -3,7 +3,7 @@ may have moved half the skin since the last sort, and searches around the cell e
 into. The search must then still find exactly the pairs within the support (brute force on the
 moved points), as must the half-pair loop's list of candidates built at the sort; beyond half the
 skin the cells can miss pairs (so the bound matters); a run that sorts lazily matches one that
-sorts every step to round-off, sorting far less often."""
+sorts every step to round-off, sorting far less often, with open boundaries too."""
 
 from __future__ import annotations
 
@@ -132,15 +132,45 @@ def test_lazy_sorting_matches_sorting_every_step(integrator: str, skin: float) -
         assert lazy.sort_count > every.step
 
 
-def test_open_boundaries_sort_every_step_and_refuse_a_skin() -> None:
-    scene = scenes.open_channel(end_time=0.02)
-    sim = build_simulation(scene, threads=2).simulation  # the default skin: none with open boundaries
-    sort0 = sim.sort_count
-    sim.advance(scene.end_time)
-    assert sim.sort_count - sort0 == sim.step
-    scene.physics = replace(scene.physics, neighbour_skin=0.2)
-    with pytest.raises(SceneError, match="neighbour_skin"):
-        scene.validate()
+def _matched_by_position(a: dict, b: dict) -> tuple[float, np.ndarray]:
+    """Largest distance from each particle of ``a`` to the nearest of ``b``, and that match. (Particles
+    created by an inlet take their ids in storage order, which depends on when the runs sorted.)"""
+    from scipy.spatial import cKDTree
+
+    distance, match = cKDTree(b["position"]).query(a["position"])
+    assert len(set(match.tolist())) == len(match), "two particles matched one"
+    return float(distance.max()), match
+
+
+@pytest.mark.parametrize("name", ["channel", "plane_jet"])
+def test_open_boundaries_sort_when_due_and_at_each_creation(name: str) -> None:
+    """With open boundaries the default skin sorts only when due or when a buffer created or deleted
+    a particle (either breaks the cell order, so a missed sort would lose pairs): the run must match
+    sorting every step to round-off, particle for particle, with far fewer sorts than steps."""
+    from sphlab.bench_processes import timed_scene
+
+    def scene(skin: float | None):
+        sc = scenes.open_channel(end_time=0.3) if name == "channel" else timed_scene({"scene": name})
+        sc.physics = replace(sc.physics, neighbour_skin=skin)
+        return sc
+
+    lazy, every = (build_simulation(scene(skin), threads=2).simulation for skin in (None, 0.0))
+    end = 0.3 if name == "channel" else 0.3 * scene(None).end_time
+    for sim in (lazy, every):
+        sim.advance(end)
+    assert lazy.step == every.step
+    assert every.sort_count >= every.step
+    assert lazy.sort_count < 0.6 * every.sort_count
+    events = [sum(c["created"] + c["deleted"] for c in sim.open_boundary_counters()) for sim in (lazy, every)]
+    assert events[0] == events[1] > 0, "the run must create and delete particles to test this"
+    a, b = lazy.fields(), every.fields()
+    assert len(a["position"]) == len(b["position"])
+    dx = scene(None).particle_spacing
+    distance, match = _matched_by_position(a, b)
+    assert distance < 1e-9 * dx
+    assert np.array_equal(a["kind"], b["kind"][match])
+    assert np.max(np.abs(a["velocity"] - b["velocity"][match])) < 1e-9 * np.max(np.abs(b["velocity"]))
+    assert np.max(np.abs(a["density"] - b["density"][match])) < 1e-9 * np.max(b["density"])
 
 
 @pytest.mark.parametrize("value", [-0.1, 1.5, float("nan")])

@@ -194,9 +194,6 @@ void Simulation<Dim>::add_layer_force(LayerForceGroup<Dim> group) {
 template <int Dim>
 void Simulation<Dim>::add_open_boundary(const OpenBoundaryZone<Dim>& zone) {
     require(step_ == 0, "open boundary", "must be added before the first step");
-    require(config_.neighbour_skin == 0.0, "neighbour_skin",
-            "must be 0 with open boundaries (their buffers create and delete particles every step, so the "
-            "particles are sorted every step)");
     const Real support = 2.0 * config_.smoothing_length;
     open_.add(zone, support, config_.domain_lower, config_.domain_upper, ps_);
     if (zone.type == OpenBoundaryType::outlet) {
@@ -229,7 +226,9 @@ template <int Dim>
 void Simulation<Dim>::update_open_boundaries() {
     if (open_.empty()) return;
     const double t0 = omp_get_wtime();
-    open_.update(ps_, eos_);
+    // A created particle is appended, a deleted one replaced by the last: either breaks the cell
+    // order, so the next sort is due whatever the skin.
+    if (open_.update(ps_, eos_)) count_changed_since_sort_ = true;
     timings.open_boundaries += omp_get_wtime() - t0;
 }
 
@@ -343,16 +342,18 @@ void Simulation<Dim>::sort_particles(bool within_step) {
     cells_.sort(ps_.position, order_);
     if constexpr (CellList<Dim>::needs_permute) ps_.permute(order_, within_step);
     moved_since_sort_ = 0.0;
+    count_changed_since_sort_ = false;
     ++sorts_;
     timings.sort += omp_get_wtime() - t0;
 }
 
 // While no particle may have moved half the skin since the last sort (the sum of the steps'
 // largest moves bounds that), the cell list still finds every pair within the support (Grid::skin).
-// Scenes with neighbour_skin = 0 (all those with open boundaries) sort every step.
+// Open boundaries' buffers move as any particle and change kind in place (the half-pair list keeps
+// their pairs for that); only a creation or deletion forces a sort. neighbour_skin = 0 sorts every step.
 template <int Dim>
 bool Simulation<Dim>::sort_due() const {
-    return sorts_every_step() || !(moved_since_sort_ < 0.5 * cells_.skin());
+    return sorts_every_step() || count_changed_since_sort_ || !(moved_since_sort_ < 0.5 * cells_.skin());
 }
 
 template <int Dim>

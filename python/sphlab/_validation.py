@@ -95,9 +95,6 @@ def validate_physics(scene: Scene) -> None:
         if not 0.0 <= skin <= 1.0:
             raise SceneError("physics.neighbour_skin: must lie in [0, 1] (a fraction of the kernel support; "
                              "0 sorts every step, None picks the default)")
-        if skin > 0.0 and scene.open_boundaries:
-            raise SceneError("physics.neighbour_skin: must be 0 or None with open boundaries (their buffers "
-                             "create and delete particles every step, so the particles are sorted every step)")
 
 
 def _validate_motion(motion: object, dim: int, name: str) -> None:

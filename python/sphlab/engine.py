@@ -163,7 +163,7 @@ def make_config(scene: Scene, threads: int):
     cfg.integrator = getattr(_engine.IntegratorType, p.integrator)
     cfg.verlet_correction_interval = p.verlet_correction_interval
     cfg.courant = p.courant
-    cfg.neighbour_skin = p.neighbour_skin_for(dim, bool(scene.open_boundaries))
+    cfg.neighbour_skin = p.neighbour_skin_for(dim)
     cfg.dt_min = p.dt_min
     cfg.max_density_deviation = p.max_density_deviation
     cfg.threads = threads

@@ -269,18 +269,18 @@ class Physics:
     courant: float = 0.2
     # Neighbour-search cells of 2h (1 + skin); the particles are sorted by cell again only once one
     # may have moved half the skin since the last sort, instead of every step (results change at
-    # round-off only: the same pairs, summed in another order). None: 0.1 in 2-D, 0.05 in 3-D, or 0
-    # (sort every step) with open boundaries, whose buffers create and delete particles every step.
+    # round-off only: the same pairs, summed in another order). Open boundaries also sort at each
+    # step that creates or deletes a particle. None: 0.1 in 2-D, 0.05 in 3-D; 0 sorts every step.
     neighbour_skin: float | None = None
     dt_min: float = 1e-8
     max_density_deviation: float = 0.3
     allow_high_mach: bool = False  # stress tests only: accept c_s < 10 U_ref
 
-    def neighbour_skin_for(self, dimension: int, open_boundaries: bool) -> float:
+    def neighbour_skin_for(self, dimension: int) -> float:
         """The skin the engine runs with (``neighbour_skin`` or its default)."""
         if self.neighbour_skin is not None:
             return float(self.neighbour_skin)
-        return 0.0 if open_boundaries else DEFAULT_NEIGHBOUR_SKIN[dimension]
+        return DEFAULT_NEIGHBOUR_SKIN[dimension]
 
     @property
     def sound_speed_value(self) -> float:

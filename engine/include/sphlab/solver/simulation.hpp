@@ -147,6 +147,7 @@ private:
     OpenBoundaries<Dim> open_;
     std::vector<std::uint32_t> order_;
     Real moved_since_sort_ = 0.0;  // bound on any particle's displacement since the last sort (m)
+    bool count_changed_since_sort_ = false;  // open boundaries created or deleted particles
     std::int64_t sorts_ = 0;
     bool any_moving_ = false;
     Real time_ = 0.0;
