@@ -16,8 +16,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from sphlab import geometry, study
+from sphlab import geometry
 from sphlab.bench import dambreak_3d_scene, still_water_scene
+from sphlab.bench_processes import timed_scene
 from sphlab.engine import build_simulation
 from sphlab.scene import ArtificialViscosity, Body, LaminarViscosity, Physics, SPSViscosity
 from sphlab.scenes import hydrostatic_tank, open_channel, taylor_green
@@ -47,24 +48,17 @@ def _sps_taylor_green():
     return scene
 
 
-def _study_smoke(name: str, **overrides):
-    mod = study.load(name)
-    return mod.build({**getattr(mod, "DEFAULTS", {}), **mod.PRESETS["smoke"], **overrides})
-
-
 # Open-boundary scenes and the fraction of their end time compared at, where each has inflow
 # buffers and (except the periodic channel) outflow particles or walls at an outlet.
 OPEN_SCENES = {
-    "open_channel_periodic": (lambda: open_channel(dx=0.02, end_time=0.1), 0.02),
-    "open_channel_walls_extrapolated": (lambda: open_channel(dx=0.02, end_time=0.1, walls=True,
-                                                             outlet_mode="extrapolate"), 0.05),
-    "plane_jet_shifting": (lambda: _study_smoke("jet", case="plane"), None),
-    "square_jet_3d": (lambda: _study_smoke("jet", case="square-flat"), None),
-    "cylinder_body_shifting": (lambda: _study_smoke("cylinder"), None),
-    "cube_3d_body_shifting": (lambda: _study_smoke("cube"), None),
+    "open_channel_periodic": (lambda: open_channel(dx=0.02, end_time=0.02), 1.0),
+    "open_channel_walls_extrapolated": (lambda: open_channel(dx=0.02, end_time=0.05, walls=True,
+                                                             outlet_mode="extrapolate"), 1.0),
+    "plane_jet_shifting": (lambda: timed_scene({"scene": "plane_jet"}), 0.15),
+    "square_jet_3d": (lambda: timed_scene({"scene": "square_jet"}), 0.1),
+    "cylinder_body_shifting": (lambda: timed_scene({"scene": "cylinder"}), 0.05),
+    "cube_3d_body_shifting": (lambda: timed_scene({"scene": "cube"}), 0.03),
 }
-OPEN_SCENE_FRACTION = {"plane_jet_shifting": 0.15, "square_jet_3d": 0.1, "cylinder_body_shifting": 0.05,
-                       "cube_3d_body_shifting": 0.03}
 
 HALF_PAIR_SCENES = {
     "dambreak_artificial_diffusion": (lambda: _dambreak(), 0.3),
@@ -107,10 +101,10 @@ def test_scenes_the_half_pairs_do_not_cover_run_the_gather_loop(name: str) -> No
 
 @pytest.mark.parametrize("name", list(OPEN_SCENES))
 def test_half_pairs_hold_the_open_boundary_rules(name: str) -> None:
-    make, t = OPEN_SCENES[name]
+    make, fraction = OPEN_SCENES[name]
     scene = make()
     sim = build_simulation(scene, 2).simulation
-    sim.advance(t if t is not None else OPEN_SCENE_FRACTION[name] * scene.end_time)
+    sim.advance(fraction * scene.end_time)
     kinds = np.bincount(sim.fields()["kind"], minlength=5)
     assert kinds[3] > 0, "the comparison needs inflow buffer particles"
     diff = sim.interaction_forms_difference()

@@ -147,17 +147,18 @@ def test_open_boundaries_sort_when_due_and_at_each_creation(name: str) -> None:
     """With open boundaries the default skin sorts only when due or when a buffer created or deleted
     a particle (either breaks the cell order, so a missed sort would lose pairs): the run must match
     sorting every step to round-off, particle for particle, with far fewer sorts than steps."""
-    from sphlab.bench_processes import timed_scene
+    from sphlab.bench_processes import timed_scene, with_physics
 
     def scene(skin: float | None):
-        sc = scenes.open_channel(end_time=0.3) if name == "channel" else timed_scene({"scene": name})
-        sc.physics = replace(sc.physics, neighbour_skin=skin)
-        return sc
+        physics = {"neighbour_skin": skin}
+        if name == "channel":
+            return with_physics(scenes.open_channel(end_time=1.0), physics)
+        return timed_scene({"scene": name, "physics": physics})
 
-    lazy, every = (build_simulation(scene(skin), threads=2).simulation for skin in (None, 0.0))
-    end = 0.3 if name == "channel" else 0.3 * scene(None).end_time
+    base = scene(None)
+    lazy, every = (build_simulation(s, threads=2).simulation for s in (base, scene(0.0)))
     for sim in (lazy, every):
-        sim.advance(end)
+        sim.advance(0.3 * base.end_time)
     assert lazy.step == every.step
     assert every.sort_count >= every.step
     assert lazy.sort_count < 0.6 * every.sort_count
@@ -165,7 +166,7 @@ def test_open_boundaries_sort_when_due_and_at_each_creation(name: str) -> None:
     assert events[0] == events[1] > 0, "the run must create and delete particles to test this"
     a, b = lazy.fields(), every.fields()
     assert len(a["position"]) == len(b["position"])
-    dx = scene(None).particle_spacing
+    dx = base.particle_spacing
     distance, match = _matched_by_position(a, b)
     assert distance < 1e-9 * dx
     assert np.array_equal(a["kind"], b["kind"][match])

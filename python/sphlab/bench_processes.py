@@ -58,7 +58,7 @@ def timed_scene(spec: dict[str, Any]) -> Any:
     if name in STUDY_SCENES:
         study_name, overrides = STUDY_SCENES[name]
         mod = study.load(study_name)
-        scene = mod.build({**getattr(mod, "DEFAULTS", {}), **mod.PRESETS["smoke"], **overrides})
+        scene = mod.build(study.parameters(mod, "smoke", overrides))
     elif name != "dambreak":
         raise ValueError(f"scene {name!r}: expected 'dambreak' or one of {sorted(STUDY_SCENES)}")
     elif spec.get("dim", 2) == 3:
