@@ -107,6 +107,12 @@ VARIANTS: dict[str, Variant] = {
     "neighbour_skin_10": Variant("d", "cell skin 10 % of the support (the 2-D default)",
                                  physics=(("neighbour_skin", 0.1),)),
     "neighbour_skin_20": Variant("d", "cell skin 20 % of the support", physics=(("neighbour_skin", 0.2),)),
+    "divide_per_term": Variant("g", "the engine before the pair terms shared their reciprocals (commit 1c557e9): "
+                                    "each term divides by r^2 + eta^2, rho_j, rho_i + rho_j itself (6 divisions per "
+                                    "pair in the dam break instead of 3)", commit="1c557e9"),
+    "float_pair_terms": Variant("e", "the batch's pair terms in single precision (8 pairs per AVX2 register): "
+                                     "x_ij, u_ij, rho_i - rho_j formed in double, then rounded; positions, the "
+                                     "state and the sums stay double", "-DSPHLAB_PAIR_FLOAT=1"),
     "inviscid": Variant("f", "scene without artificial viscosity and density diffusion (their compile-time "
                              "specialisation; default build)", inviscid=True),
 }

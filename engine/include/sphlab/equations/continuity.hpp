@@ -15,9 +15,12 @@ inline Real continuity_rate(Real m_l, const Vec<Dim>& u_kl, const Vec<Dim>& grad
 // With drho_hyd = 0 this is Eq. 2.37 (Molteni and Colagrossi 2009); with the hydrostatic density
 // difference drho_hyd = rho0 g . x_kl / c_s^2 it is Fourtakas et al. (2019), which does not
 // diffuse the hydrostatic stratification. two_delta_h_c = 2 delta h c_s. Fluid pairs only.
-inline Real density_diffusion_rate(Real two_delta_h_c, Real m_l, Real rho_k, Real rho_l, Real drho_hyd,
-                                   Real x_dot_grad_w, Real r2, Real eta2) {
-    return two_delta_h_c * m_l * ((rho_k - rho_l) - drho_hyd) / rho_l * x_dot_grad_w / (r2 + eta2);
+// T as in momentum.hpp; the caller passes rho_kl = rho_k - rho_l (formed in Real: it is a small
+// difference of large numbers) and the pair's reciprocals 1 / rho_l and 1 / (|x_kl|^2 + eta^2).
+template <class T>
+inline T density_diffusion_rate(T two_delta_h_c, T m_l, T rho_kl, T drho_hyd, T inv_rho_l, T x_dot_grad_w,
+                                T inv_r2_eta2) {
+    return two_delta_h_c * m_l * (rho_kl - drho_hyd) * inv_rho_l * x_dot_grad_w * inv_r2_eta2;
 }
 
 }  // namespace sphlab

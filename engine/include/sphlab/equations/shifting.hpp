@@ -17,9 +17,10 @@ inline Vec<Dim> shifting_displacement(Real coefficient, Real h, const Vec<Dim>& 
 
 // The anti-clumping weight of a neighbour in grad C: 1 + R (W_kl / W(dx))^4 (Sun et al. 2017),
 // which grows for neighbours closer than the particle spacing; R = 0 gives Skillen's grad C.
-inline Real anticlump_weight(Real w_over_w_dx, Real anticlump) {
-    const Real w2 = w_over_w_dx * w_over_w_dx;
-    return 1.0 + anticlump * w2 * w2;
+template <class T>
+inline T anticlump_weight(T w_over_w_dx, T anticlump) {
+    const T w2 = w_over_w_dx * w_over_w_dx;
+    return T(1) + anticlump * w2 * w2;
 }
 
 }  // namespace sphlab

@@ -21,21 +21,23 @@ struct CubicSpline {
 
     Real support() const { return 2.0 * h; }
 
-    Real value(Real r) const {
-        const Real q = r * inv_h;
-        if (q >= 2.0) return 0.0;
-        if (q < 1.0) return sigma * (1.0 - 1.5 * q * q + 0.75 * q * q * q);
-        const Real t = 2.0 - q;
-        return sigma * 0.25 * t * t * t;
+    // T: Real, or float in the pair-term build variant (half_pair_batch.hpp).
+    template <class T>
+    T value(T r) const {
+        const T q = r * T(inv_h);
+        if (q >= T(2)) return T(0);
+        if (q < T(1)) return T(sigma) * (T(1) - T(1.5) * q * q + T(0.75) * q * q * q);
+        const T t = T(2) - q;
+        return T(sigma) * T(0.25) * t * t * t;
     }
-
     // (dW/dr) / r; finite at r = 0 (-3 sigma / h^2).
-    Real gradient_factor(Real r) const {
-        const Real q = r * inv_h;
-        const Real s = sigma * inv_h * inv_h;
-        if (q < 1.0) return s * (-3.0 + 2.25 * q);
-        const Real t = 2.0 - q;
-        return -0.75 * s * t * t / q;
+    template <class T>
+    T gradient_factor(T r) const {
+        const T q = r * T(inv_h);
+        const T s = T(sigma) * T(inv_h) * T(inv_h);
+        if (q < T(1)) return s * (T(-3) + T(2.25) * q);
+        const T t = T(2) - q;
+        return T(-0.75) * s * t * t / q;
     }
 };
 

@@ -23,19 +23,21 @@ struct WendlandC2 {
 
     Real support() const { return 2.0 * h; }
 
-    // W(r) = sigma (1 + 2q)(1 - q/2)^4, q = r/h  (Eq. 2.13)
-    Real value(Real r) const {
-        const Real q = r * inv_h;
-        if (q >= 2.0) return 0.0;
-        const Real t = 1.0 - 0.5 * q;
-        const Real t2 = t * t;
-        return sigma * (1.0 + 2.0 * q) * t2 * t2;
+    // W(r) = sigma (1 + 2q)(1 - q/2)^4, q = r/h  (Eq. 2.13). T: Real, or float in the pair-term
+    // build variant (half_pair_batch.hpp).
+    template <class T>
+    T value(T r) const {
+        const T q = r * T(inv_h);
+        if (q >= T(2)) return T(0);
+        const T t = T(1) - T(0.5) * q;
+        const T t2 = t * t;
+        return T(sigma) * (T(1) + T(2) * q) * t2 * t2;
     }
-
     // (dW/dr) / r, so that grad_k W_kl = x_kl * gradient_factor(r). Valid for r < 2h only.
-    Real gradient_factor(Real r) const {
-        const Real t = 1.0 - 0.5 * r * inv_h;
-        return grad_scale * t * t * t;
+    template <class T>
+    T gradient_factor(T r) const {
+        const T t = T(1) - T(0.5) * r * T(inv_h);
+        return T(grad_scale) * t * t * t;
     }
 };
 

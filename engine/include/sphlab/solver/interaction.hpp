@@ -155,20 +155,23 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
             const Vec<Dim> u_ij = v_i - v_j;
             const Real m_j = mass[j];
             const Real u_dot_x = u_ij.dot(dx);
+            const Real inv_r2_eta2 = 1.0 / (r2 + pc.eta2);
             drho += continuity_rate<Dim>(m_j, u_ij, grad_w);
-            visc_rate = std::max(visc_rate, u_dot_x / (r2 + pc.eta2));
+            visc_rate = std::max(visc_rate, u_dot_x * inv_r2_eta2);
             if constexpr (F::density_diffusion) {
                 if (diffuse_i && (fluid_j || wall_from_outflow))
-                    drho_diffusion += density_diffusion_rate(pc.two_delta_h_c, m_j, rho_i, rho[j],
-                                                   prm.hydrostatic_density_gradient.dot(dx), dx.dot(grad_w), r2, pc.eta2);
+                    drho_diffusion += density_diffusion_rate(pc.two_delta_h_c, m_j, rho_i - rho[j],
+                                                             prm.hydrostatic_density_gradient.dot(dx), 1.0 / rho[j],
+                                                             dx.dot(grad_w), inv_r2_eta2);
             }
             if (!force_i || wall_from_outflow) return;  // buffers push no body: their motion is kinematic
+            const Real inv_rho_sum = 1.0 / (rho_i + rho[j]);
             Real s = pressure_term(m_j, pr2_i, pr2[j]);
             if constexpr (F::viscosity == ViscosityType::artificial)
-                s += artificial_viscosity_term(pc.alpha_c_h, m_j, rho_i, rho[j], u_dot_x, r2, pc.eta2);
+                s += artificial_viscosity_term(pc.alpha_c_h, m_j, inv_rho_sum, u_dot_x, inv_r2_eta2);
             acc += s * grad_w;
             if constexpr (F::viscosity == ViscosityType::laminar || F::viscosity == ViscosityType::laminar_sps)
-                acc += laminar_viscosity_term(pc.four_nu, m_j, rho_i, rho[j], dx.dot(grad_w), r2, pc.eta2) * u_ij;
+                acc += laminar_viscosity_term(pc.four_nu, m_j, inv_rho_sum, dx.dot(grad_w), inv_r2_eta2) * u_ij;
             if constexpr (F::viscosity == ViscosityType::laminar_sps) {
                 acc += sps_term<Dim>(m_j, sps_i, sps_read[j], grad_w);
                 if (fluid_i) grad_u += velocity_gradient_term<Dim>(m_j / rho[j], u_ij, grad_w);

@@ -134,9 +134,10 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
             PairOrigin<Dim> o;
             o.velocity = vel[i];
             o.density = rho[i];
+            o.inv_density = 1.0 / o.density;
             o.mass = mass[i];
             o.p_over_rho2 = pr2[i];
-            o.volume = o.mass / o.density;
+            o.volume = o.mass * o.inv_density;
             o.fluid = fluid_i;
             o.force = end_i.force;
             o.diffuse = end_i.diffuse;
@@ -150,7 +151,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                 Real* sum_j = sum + static_cast<std::size_t>(j) * W;
                 if (end_i.sees(end_j)) {
                     if (end_i.continuity()) drho_i += batch.drho_i[k];
-                    visc_i = std::max(visc_i, batch.rate[k]);
+                    visc_i = std::max(visc_i, Real(batch.rate[k]));
                     if constexpr (F::density_diffusion)
                         if (end_i.diffuses_from(end_j)) drho_i += batch.diffusion_i[k];
                     if (end_i.pushed_by(end_j))
@@ -164,7 +165,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                 }
                 if (end_j.sees(end_i)) {
                     if (end_j.continuity()) sum_j[DRHO] += batch.drho_j[k];
-                    sum_j[VISC] = std::max(sum_j[VISC], batch.rate[k]);
+                    sum_j[VISC] = std::max(sum_j[VISC], Real(batch.rate[k]));
                     if constexpr (F::density_diffusion)
                         if (end_j.diffuses_from(end_i)) sum_j[DRHO] += batch.diffusion_j[k];
                     if (end_j.pushed_by(end_i))
@@ -190,8 +191,8 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                     Real* sum_j = sum + static_cast<std::size_t>(j) * W;
                     drho_i += batch.drho_i[k];
                     sum_j[DRHO] += batch.drho_j[k];
-                    visc_i = std::max(visc_i, batch.rate[k]);
-                    sum_j[VISC] = std::max(sum_j[VISC], batch.rate[k]);
+                    visc_i = std::max(visc_i, Real(batch.rate[k]));
+                    sum_j[VISC] = std::max(sum_j[VISC], Real(batch.rate[k]));
                     if constexpr (F::density_diffusion) {
                         if (o.diffuse && fluid_j) drho_i += batch.diffusion_i[k];
                         if (fluid_i && (fluid_j || prm.wall_density_diffusion)) sum_j[DRHO] += batch.diffusion_j[k];
