@@ -110,6 +110,9 @@ VARIANTS: dict[str, Variant] = {
     "divide_per_term": Variant("g", "the engine before the pair terms shared their reciprocals (commit 1c557e9): "
                                     "each term divides by r^2 + eta^2, rho_j, rho_i + rho_j itself (6 divisions per "
                                     "pair in the dam break instead of 3)", commit="1c557e9"),
+    "unpadded_batch": Variant("g", "the engine before the batch was padded to whole vectors (commit ca0c776): the "
+                                   "remainder of each point's pairs (size mod 4) ran the vector loop's scalar tail",
+                              commit="ca0c776"),
     "float_pair_terms": Variant("e", "the batch's pair terms in single precision (8 pairs per AVX2 register): "
                                      "x_ij, u_ij, rho_i - rho_j formed in double, then rounded; positions, the "
                                      "state and the sums stay double", "-DSPHLAB_PAIR_FLOAT=1"),

@@ -88,7 +88,16 @@ struct HalfPairBatch {
     // The terms of every pair in the batch (no sums: those follow in pair order).
     void evaluate(const Kernel& kernel, const PairConstants& pc, const InteractionParams<Dim>& prm,
                   const PairOrigin<Dim>& o, const PairFields<Dim>& nb) {
-        const int n = size;
+        // The loop runs over a whole number of the widest vectors: a batch of one point's half
+        // pairs is short (about 10 in 2-D), and the remainder a vector loop leaves to scalar code
+        // took a third of the pair terms' time. The lanes beyond size repeat pair 0 (a real
+        // neighbour, so every term stays finite) and their results are never read.
+        const int n = padded_size();
+        for (int k = size; k < n; ++k) {
+            j[k] = j[0];
+            for (int d = 0; d < Dim; ++d) dx[d][k] = dx[d][0];
+            r2[k] = r2[0];
+        }
         constexpr int z = Dim - 1;  // the third component (read only in 3-D)
         // Loop invariants in the pair terms' type.
         const P eta2 = P(pc.eta2), two_delta_h_c = P(pc.two_delta_h_c), alpha_c_h = P(pc.alpha_c_h),
@@ -163,6 +172,13 @@ struct HalfPairBatch {
                 div_j[k] = vol_i * x_dot_g;
             }
         }
+    }
+
+    // size rounded up to a multiple of the pairs one AVX2 register holds.
+    int padded_size() const {
+        constexpr int lanes = 32 / static_cast<int>(sizeof(P));
+        static_assert(capacity % lanes == 0);
+        return (size + lanes - 1) / lanes * lanes;
     }
 
 private:
