@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <type_traits>
 
@@ -324,7 +325,8 @@ std::vector<std::pair<std::string, Real>> Simulation<Dim>::interaction_forms_dif
     std::vector<std::pair<std::string, Real>> out = {
         {"acceleration", relative(a.acceleration, b.acceleration)},
         {"density_rate", relative(a.density_rate, b.density_rate)},
-        {"max_viscous_rate", relative(a.max_viscous_rate, b.max_viscous_rate)}};
+        {"max_viscous_rate", std::abs(a.max_viscous_rate - b.max_viscous_rate) /
+                                 std::max(std::abs(b.max_viscous_rate), std::numeric_limits<Real>::min())}};
     if (config_.shifting) {
         out.emplace_back("concentration_gradient", relative(a.concentration_gradient, b.concentration_gradient));
         out.emplace_back("position_divergence", relative(a.position_divergence, b.position_divergence));

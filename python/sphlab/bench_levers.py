@@ -113,6 +113,10 @@ VARIANTS: dict[str, Variant] = {
     "unpadded_batch": Variant("g", "the engine before the batch was padded to whole vectors (commit ca0c776): the "
                                    "remainder of each point's pairs (size mod 4) ran the vector loop's scalar tail",
                               commit="ca0c776"),
+    "viscous_rate_per_particle": Variant("d", "the engine before the viscous rate's maximum became one number per pass "
+                                              "(commit bb1290f, padding kept): every pair updated both particles' "
+                                              "maxima, and j's continuity and diffusion terms were added to its sum "
+                                              "one by one", commit="bb1290f"),
     "float_pair_terms": Variant("e", "the batch's pair terms in single precision (8 pairs per AVX2 register): "
                                      "x_ij, u_ij, rho_i - rho_j formed in double, then rounded; positions, the "
                                      "state and the sums stay double", "-DSPHLAB_PAIR_FLOAT=1"),

@@ -30,7 +30,9 @@ struct ParticleSet {
     // Rates from the interaction pass.
     std::vector<Vec<Dim>> acceleration;  // m/s^2 (boundaries: force per unit mass exerted by the fluid)
     std::vector<Real> density_rate;      // kg/m^3/s
-    std::vector<Real> max_viscous_rate;  // max_l h u_kl.x_kl/(r^2+eta^2), for Eq. 2.39 (1/s)
+    // The largest u_kl.x_kl/(r^2+eta^2) of any interacting pair, for Eq. 2.39 (1/s): with one
+    // sound speed for all particles the time step needs only this maximum, not each particle's.
+    Real max_viscous_rate = 0.0;
     std::vector<Vec<Dim>> concentration_gradient;  // shifting only (1/m)
     std::vector<Real> position_divergence;        // shifting only: free-surface detector
     bool with_shifting = false;  // the two above are allocated (shifting scenes only)
@@ -55,7 +57,7 @@ struct ParticleSet {
     template <class Fn>
     void for_each_array(Fn&& fn) {
         for_each_persistent_array(fn);
-        fn(acceleration); fn(density_rate); fn(max_viscous_rate);
+        fn(acceleration); fn(density_rate);
         if (with_shifting) { fn(concentration_gradient); fn(position_divergence); }
         if (with_sps) fn(sps_stress_next);
         for_each_step_start_array(fn);

@@ -96,8 +96,8 @@ inline void run_vectorised(Fn& f, Args&&... args) {
 // run_vectorised in it stays a call into the selected copy). GCC would otherwise keep a loop's
 // inner lambdas as separate functions, which measured 1.28x slower in the half-pair loop.
 template <class Fn, class... Args>
-[[gnu::flatten]] void run_flattened(Fn& f, Args&&... args) {
-    f(std::forward<Args>(args)...);
+[[gnu::flatten]] decltype(auto) run_flattened(Fn& f, Args&&... args) {
+    return f(std::forward<Args>(args)...);
 }
 
 }  // namespace sphlab

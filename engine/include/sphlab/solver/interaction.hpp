@@ -125,7 +125,8 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
 #pragma omp parallel for schedule(static)
     for (std::ptrdiff_t i = 0; i < n; ++i) pr2[i] = pressure[i] / (rho[i] * rho[i]);
 
-#pragma omp parallel for schedule(static)
+    Real max_visc = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : max_visc)
     for (std::ptrdiff_t k = 0; k < n; ++k) {
         const std::ptrdiff_t i = cells.stored(k);  // k itself unless SPHLAB_CELL_INDEX_ONLY
         const bool fluid_i = is_fluid(kind[i]);
@@ -202,7 +203,7 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
         if (fluid_i) acc += prm.gravity;
         ps.acceleration[i] = acc;
         ps.density_rate[i] = (cut_i ? 0.0 : drho) + drho_diffusion;
-        ps.max_viscous_rate[i] = visc_rate;
+        max_visc = std::max(max_visc, visc_rate);
         if constexpr (F::shifting) {
             ps.concentration_gradient[i] = grad_c;
             ps.position_divergence[i] = divergence;
@@ -211,6 +212,7 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
             sps_write[i] = fluid_i ? sps_stress<Dim>(grad_u, prm.sps_smagorinsky_dx2, prm.sps_blin_dx2, rho_i)
                                    : SymTensor<Dim>::Zero();
     }
+    ps.max_viscous_rate = max_visc;
     // The stress built from this pass's velocity gradient is read by the next pass (a one-pass
     // lag, as in DualSPHysics): reading and writing one array would race between threads.
     if constexpr (F::viscosity == ViscosityType::laminar_sps) ps.sps_stress.swap(ps.sps_stress_next);

@@ -90,11 +90,13 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     const std::uint8_t* kind = ps.kind.data();
     const std::int32_t* body = ps.body_id.data();
     const Real* pressure = ps.pressure.data();
-    // The sums of each particle side by side (one cache line where the pair loop adds to a
-    // neighbour): acceleration, density rate, largest viscous rate, and with shifting the
-    // concentration gradient and position divergence.
-    constexpr int ACC = 0, DRHO = Dim, VISC = Dim + 1, GRAD_C = Dim + 2, DIV = 2 * Dim + 2;
-    constexpr int W = F::shifting ? 2 * Dim + 3 : Dim + 2;
+    // The sums of each particle side by side (one or two cache lines where the pair loop adds
+    // to a neighbour): acceleration, density rate, and with shifting the concentration gradient
+    // and position divergence. (The viscous rate's maximum is one number for all particles.)
+    constexpr int ACC = 0, DRHO = Dim, GRAD_C = Dim + 1, DIV = 2 * Dim + 1;
+    // Each particle's sums padded to a multiple of 32 bytes, so that they never straddle two
+    // cache lines (24 bytes in 2-D would).
+    constexpr int W = ((F::shifting ? 2 * Dim + 2 : Dim + 1) + 3) / 4 * 4;
     // (thread_local: see compute_interactions.)
     static thread_local std::vector<Real> p_over_rho2, sums;
     static thread_local std::vector<std::uint8_t> wall_cut;
@@ -124,8 +126,10 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     auto evaluate = [&](auto /*isa_tag*/, Batch& batch, const PairOrigin<Dim>& o) {
         batch.evaluate(kernel, pc, prm, o, fields);
     };
-    auto tile_pairs = [&](std::uint32_t tile) {
+    // Returns the tile's largest viscous rate.
+    auto tile_pairs = [&](std::uint32_t tile) -> Real {
         Batch batch;
+        Real max_visc = 0.0;
         tiles.for_each_point(tile, [&](std::uint32_t i) {
             const bool fluid_i = is_fluid(kind[i]);
             const auto candidates = list.of(i);
@@ -142,16 +146,16 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
             o.force = end_i.force;
             o.diffuse = end_i.diffuse;
             Vec<Dim> acc_i = Vec<Dim>::Zero(), grad_c_i = Vec<Dim>::Zero();
-            Real drho_i = 0.0, visc_i = 0.0, divergence_i = 0.0;
+            Real drho_i = 0.0, divergence_i = 0.0;
             // A pair where one end may not see the other (open boundaries): each end takes what
             // its kind receives (PairEnd).
             auto add_one_sided = [&](int k) {
                 const std::uint32_t j = static_cast<std::uint32_t>(batch.j[k]);
                 const PairEnd end_j = PairEnd::of(kind[j], body[j], cut && cut[j], prm);
                 Real* sum_j = sum + static_cast<std::size_t>(j) * W;
+                if (end_i.sees(end_j) || end_j.sees(end_i)) max_visc = std::max(max_visc, Real(batch.rate[k]));
                 if (end_i.sees(end_j)) {
                     if (end_i.continuity()) drho_i += batch.drho_i[k];
-                    visc_i = std::max(visc_i, Real(batch.rate[k]));
                     if constexpr (F::density_diffusion)
                         if (end_i.diffuses_from(end_j)) drho_i += batch.diffusion_i[k];
                     if (end_i.pushed_by(end_j))
@@ -165,7 +169,6 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                 }
                 if (end_j.sees(end_i)) {
                     if (end_j.continuity()) sum_j[DRHO] += batch.drho_j[k];
-                    sum_j[VISC] = std::max(sum_j[VISC], Real(batch.rate[k]));
                     if constexpr (F::density_diffusion)
                         if (end_j.diffuses_from(end_i)) sum_j[DRHO] += batch.diffusion_j[k];
                     if (end_j.pushed_by(end_i))
@@ -189,14 +192,15 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                     const std::uint32_t j = static_cast<std::uint32_t>(batch.j[k]);
                     const bool fluid_j = is_fluid(kind[j]);
                     Real* sum_j = sum + static_cast<std::size_t>(j) * W;
+                    // j's terms summed here first: one read-modify-write of its sums per field.
+                    Real drho_j = batch.drho_j[k];
                     drho_i += batch.drho_i[k];
-                    sum_j[DRHO] += batch.drho_j[k];
-                    visc_i = std::max(visc_i, Real(batch.rate[k]));
-                    sum_j[VISC] = std::max(sum_j[VISC], Real(batch.rate[k]));
+                    max_visc = std::max(max_visc, Real(batch.rate[k]));  // every listed pair interacts
                     if constexpr (F::density_diffusion) {
                         if (o.diffuse && fluid_j) drho_i += batch.diffusion_i[k];
-                        if (fluid_i && (fluid_j || prm.wall_density_diffusion)) sum_j[DRHO] += batch.diffusion_j[k];
+                        if (fluid_i && (fluid_j || prm.wall_density_diffusion)) drho_j += batch.diffusion_j[k];
                     }
+                    sum_j[DRHO] += drho_j;
                     if (o.force)
                         for (int d = 0; d < Dim; ++d) acc_i[d] += batch.acc_i[d][k];
                     if (fluid_j || body[j] >= 0)
@@ -222,14 +226,15 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
             Real* sum_i = sum + static_cast<std::size_t>(i) * W;
             for (int d = 0; d < Dim; ++d) sum_i[ACC + d] += acc_i[d];
             sum_i[DRHO] += drho_i;
-            sum_i[VISC] = std::max(sum_i[VISC], visc_i);
             if constexpr (F::shifting) {
                 for (int d = 0; d < Dim; ++d) sum_i[GRAD_C + d] += grad_c_i[d];
                 sum_i[DIV] += divergence_i;
             }
         });
+        return max_visc;
     };
 
+    Real max_visc = 0.0;
 #pragma omp parallel
     {
 #pragma omp for schedule(static)
@@ -240,8 +245,9 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
         }
         for (std::size_t q = 0; q < tiles.colour_count(); ++q) {
             const std::ptrdiff_t first = tiles.colour_begin(q), last = tiles.colour_begin(q + 1);
-#pragma omp for schedule(dynamic, 1)
-            for (std::ptrdiff_t t = first; t < last; ++t) run_flattened(tile_pairs, tiles.tile(t));
+#pragma omp for schedule(dynamic, 1) reduction(max : max_visc)
+            for (std::ptrdiff_t t = first; t < last; ++t)
+                max_visc = std::max(max_visc, run_flattened(tile_pairs, tiles.tile(t)));
         }
 #pragma omp for schedule(static)
         for (std::ptrdiff_t i = 0; i < n; ++i) {
@@ -251,7 +257,6 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
             if (is_fluid(kind[i])) acc += prm.gravity;
             ps.acceleration[i] = acc;
             ps.density_rate[i] = sum_i[DRHO];
-            ps.max_viscous_rate[i] = sum_i[VISC];
             if constexpr (F::shifting) {
                 Vec<Dim> g;
                 for (int d = 0; d < Dim; ++d) g[d] = sum_i[GRAD_C + d];
@@ -260,6 +265,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
             }
         }
     }
+    ps.max_viscous_rate = max_visc;
 }
 
 }  // namespace sphlab

@@ -22,12 +22,11 @@ struct TimeStepLimit {
 template <int Dim>
 TimeStepLimit compute_time_step(const ParticleSet<Dim>& ps, Real h, Real sound_speed, Real courant, Real nu) {
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps.size());
-    Real max_acc2 = 0.0, max_visc = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : max_acc2, max_visc)
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
+    Real max_acc2 = 0.0;
+    const Real max_visc = ps.max_viscous_rate;
+#pragma omp parallel for schedule(static) reduction(max : max_acc2)
+    for (std::ptrdiff_t i = 0; i < n; ++i)
         if (is_fluid(ps.kind[i])) max_acc2 = std::max(max_acc2, ps.acceleration[i].squaredNorm());
-        max_visc = std::max(max_visc, ps.max_viscous_rate[i]);
-    }
     TimeStepLimit lim;
     const Real inf = std::numeric_limits<Real>::infinity();
     lim.dt_force = max_acc2 > 0.0 ? std::sqrt(h / std::sqrt(max_acc2)) : inf;
