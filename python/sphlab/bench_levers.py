@@ -126,12 +126,6 @@ VARIANTS: dict[str, Variant] = {
                              "specialisation; default build)", inviscid=True),
 }
 NOT_TRIED = [
-    ("single-precision relative positions/velocities", "a large change (mixed-precision storage and kernels through "
-     "every equation, plus the Taylor-Green/dam-break error study the issue asks for). Measured before the pair "
-     "terms were vectorised: the scalar loop gained nothing from dividing once per pair instead of in every term "
-     "(side by side, 2-D 1e5: 0.993 / 1.013 at 1 / 2 threads), and the cost per particle-step is the same at 1e4 "
-     "particles (in cache) and 1e6 (1.00, make bench-engine), so halving the bytes moved would not show. With the "
-     "vectorised batch, float would double the pairs per AVX2 register: the next lever to measure; not tried"),
     ("std::function/virtual calls, allocation in the step", "already absent: one function pointer per pass "
      "(dispatch table), the pair term is an inlined lambda, scratch arrays are reused; nothing to measure"),
 ]
