@@ -59,7 +59,8 @@ def test_markdown_table_from_synthetic_report(tmp_path):
     assert len(rows) == 3
     assert "bitwise identical" in next(r for r in rows if "cells_per_support_2" in r)
     assert "differ (roundoff)" in next(r for r in rows if "fast_math" in r)
-    assert "## Not tried" in md and "single-precision" in md
+    assert "## Not tried" in md and all(name in md for name, _ in bl.NOT_TRIED)
+    assert "single-precision" not in md.split("## Not tried")[1]  # measured since: variant float_pair_terms
 
 
 def test_interleaved_scene_variants_cover_the_same_steps():
