@@ -107,11 +107,10 @@ VARIANTS: dict[str, Variant] = {
     "neighbour_skin_10": Variant("d", "cell skin 10 % of the support (the 2-D default)",
                                  physics=(("neighbour_skin", 0.1),)),
     "neighbour_skin_20": Variant("d", "cell skin 20 % of the support", physics=(("neighbour_skin", 0.2),)),
-    "session_17_start": Variant("g", "the engine at the start of 2026-12-21 (commit 1c557e9): before shared reciprocals, "
-                                     "padded batches and one viscous-rate maximum per pass", commit="1c557e9"),
     "divide_per_term": Variant("g", "the engine before the pair terms shared their reciprocals (commit 1c557e9): "
                                     "each term divides by r^2 + eta^2, rho_j, rho_i + rho_j itself (6 divisions per "
-                                    "pair in the dam break instead of 3)", commit="1c557e9"),
+                                    "pair in the dam break instead of 3); also the engine before the padded batches "
+                                    "and the one viscous-rate maximum of the same day", commit="1c557e9"),
     "unpadded_batch": Variant("g", "the engine before the batch was padded to whole vectors (commit ca0c776): the "
                                    "remainder of each point's pairs (size mod 4) ran the vector loop's scalar tail",
                               commit="ca0c776"),
