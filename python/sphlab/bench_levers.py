@@ -118,6 +118,9 @@ VARIANTS: dict[str, Variant] = {
                                               "(commit bb1290f, padding kept): every pair updated both particles' "
                                               "maxima, and j's continuity and diffusion terms were added to its sum "
                                               "one by one", commit="bb1290f"),
+    "gathered_neighbour_fields": Variant("g", "the engine before the neighbour records (commit 1bd61be): the vectorised "
+                                              "pair terms gathered each neighbour's velocity, density, P/rho^2 and "
+                                              "mass from five arrays, lane by lane", commit="1bd61be"),
     "float_pair_terms": Variant("e", "the batch's pair terms in single precision (8 pairs per AVX2 register): "
                                      "x_ij, u_ij, rho_i - rho_j formed in double, then rounded; positions, the "
                                      "state and the sums stay double", "-DSPHLAB_PAIR_FLOAT=1"),

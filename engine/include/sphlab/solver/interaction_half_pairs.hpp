@@ -26,6 +26,9 @@
 #ifndef SPHLAB_HALF_PAIRS
 #define SPHLAB_HALF_PAIRS 1
 #endif
+#ifndef SPHLAB_PAD_SUMS
+#define SPHLAB_PAD_SUMS 1
+#endif
 #if SPHLAB_HALF_PAIRS && SPHLAB_CELL_INDEX_ONLY
 #error "half-pair evaluation needs the particles stored in cell order: build SPHLAB_CELL_INDEX_ONLY with SPHLAB_HALF_PAIRS=0"
 #endif
@@ -96,9 +99,12 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     constexpr int ACC = 0, DRHO = Dim, GRAD_C = Dim + 1, DIV = 2 * Dim + 1;
     // Each particle's sums padded to a multiple of 32 bytes, so that they never straddle two
     // cache lines (24 bytes in 2-D would).
-    constexpr int W = ((F::shifting ? 2 * Dim + 2 : Dim + 1) + 3) / 4 * 4;
+    constexpr int W = SPHLAB_PAD_SUMS ? ((F::shifting ? 2 * Dim + 2 : Dim + 1) + 3) / 4 * 4
+                                      : (F::shifting ? 2 * Dim + 2 : Dim + 1);
     // (thread_local: see compute_interactions.)
-    static thread_local std::vector<Real> p_over_rho2, sums;
+    using Record = NeighbourRecord<Dim>;
+    constexpr int R = Record::stride;
+    static thread_local std::vector<Real> records, sums;
     static thread_local std::vector<std::uint8_t> wall_cut;
     // The half stencil's candidates from the last sort, built by the first pass after each sort;
     // two walls never interact (a wall or body sees only fluid, and outflow particles).
@@ -106,16 +112,15 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     this_threads_list.update(cells, pos,
                              [kind](std::uint32_t k, std::uint32_t q) { return !(is_wall(kind[k]) && is_wall(kind[q])); });
     const HalfPairList<Dim>& list = this_threads_list;  // the caller's, also in the parallel region
-    p_over_rho2.resize(ps.size());
+    records.resize(ps.size() * R);
     sums.resize(ps.size() * W);
     if (!prm.wall_cuts.empty()) wall_cut.resize(ps.size());
-    Real* pr2 = p_over_rho2.data();
+    Real* rec = records.data();
     Real* sum = sums.data();
     std::uint8_t* cut = prm.wall_cuts.empty() ? nullptr : wall_cut.data();
     const ColourTiles<Dim>& tiles = cells.tiles();
 
     const Real support2 = cells.support_squared();
-    const PairFields<Dim> fields{vel->data(), rho, mass, pr2, kind};
     // The pairs of the points of one tile: each point's listed candidates within the support are
     // collected into a batch, their terms evaluated together (half_pair_batch.hpp), then summed in
     // pair order: i's terms here, j's straight to j.
@@ -124,7 +129,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     // the tile's work is scalar, compiled once.
     using Batch = HalfPairBatch<Dim, Kernel, F>;
     auto evaluate = [&](auto /*isa_tag*/, Batch& batch, const PairOrigin<Dim>& o) {
-        batch.evaluate(kernel, pc, prm, o, fields);
+        batch.evaluate(kernel, pc, prm, o);
     };
     // Returns the tile's largest viscous rate.
     auto tile_pairs = [&](std::uint32_t tile) -> Real {
@@ -140,7 +145,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
             o.density = rho[i];
             o.inv_density = 1.0 / o.density;
             o.mass = mass[i];
-            o.p_over_rho2 = pr2[i];
+            o.p_over_rho2 = rec[static_cast<std::size_t>(i) * R + Record::p_over_rho2];
             o.volume = o.mass * o.inv_density;
             o.fluid = fluid_i;
             o.force = end_i.force;
@@ -219,7 +224,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                 batch.size = 0;
             };
             for (std::uint32_t q = 0; q < candidates.count;) {
-                q = batch.collect(points, candidates, q, pos[i], support2, list);
+                q = batch.collect(points, rec, mass, candidates, q, pos[i], support2, list);
                 if (q < candidates.count) flush();  // the batch filled up
             }
             flush();
@@ -239,7 +244,11 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     {
 #pragma omp for schedule(static)
         for (std::ptrdiff_t i = 0; i < n; ++i) {
-            pr2[i] = pressure[i] / (rho[i] * rho[i]);
+            Real* rec_i = rec + i * R;  // NeighbourRecord
+            for (int d = 0; d < Dim; ++d) rec_i[Record::velocity + d] = vel[i][d];
+            rec_i[Record::density] = rho[i];
+            rec_i[Record::p_over_rho2] = pressure[i] / (rho[i] * rho[i]);
+            if constexpr (Record::holds_mass) rec_i[Record::holds_mass ? Record::mass : 0] = mass[i];
             std::fill(sum + i * W, sum + (i + 1) * W, 0.0);
             if (cut) cut[i] = is_cut_wall(kind[i], pos[i], prm);
         }
