@@ -118,9 +118,17 @@ VARIANTS: dict[str, Variant] = {
                                               "(commit bb1290f, padding kept): every pair updated both particles' "
                                               "maxima, and j's continuity and diffusion terms were added to its sum "
                                               "one by one", commit="bb1290f"),
-    "gathered_neighbour_fields": Variant("g", "the engine before the neighbour records (commit 1bd61be): the vectorised "
-                                              "pair terms gathered each neighbour's velocity, density, P/rho^2 and "
-                                              "mass from five arrays, lane by lane", commit="1bd61be"),
+    "neighbour_records": Variant("g", "each pass packs every particle's velocity, density and P/rho^2 (3-D: and mass) "
+                                      "into one 32/64-byte record that the scan copies into the batch, so that the "
+                                      "vectorised pair terms read contiguous memory instead of gathering four or five "
+                                      "arrays lane by lane (commit c9e45c6; 24 bytes per particle more in 2-D)",
+                                 commit="c9e45c6"),
+    "density_check_by_division": Variant("i", "the engine before the step's state check tested the density as bounds "
+                                              "(commit 1bd61be): |rho/rho0 - 1| > limit, one division per particle "
+                                              "per step", commit="1bd61be"),
+    "unpadded_sums": Variant("d", "each particle's sums in the half-pair loop unpadded (24 bytes in 2-D, where the "
+                                  "default pads them to 32 so that none straddles two cache lines)",
+                             "-DSPHLAB_PAD_SUMS=0"),
     "float_pair_terms": Variant("e", "the batch's pair terms in single precision (8 pairs per AVX2 register): "
                                      "x_ij, u_ij, rho_i - rho_j formed in double, then rounded; positions, the "
                                      "state and the sums stay double", "-DSPHLAB_PAIR_FLOAT=1"),

@@ -1,9 +1,9 @@
 // The pair terms of the half-pair loop (interaction_half_pairs.hpp), evaluated for a batch of
 // neighbours of one particle i at once: a pass over i's listed candidates (half_pair_list.hpp)
-// collects the neighbours (index j, minimum-image x_ij, r^2, and a copy of j's packed fields,
-// NeighbourRecord) into the batch's arrays, and evaluate() computes every pair's terms in one
-// loop the compiler vectorises (`omp simd`, 2 pairs per SSE2 register, 4 per AVX2 one), before
-// the sums are added in pair order.
+// collects the neighbours (index j, minimum-image x_ij, r^2) into the batch's arrays, and
+// evaluate() computes every pair's terms in one loop the compiler vectorises (`omp simd`: the
+// neighbours' fields are gathered, 2 pairs per SSE2 register, 4 per AVX2 one), before the sums
+// are added in pair order.
 // Each pair's arithmetic does not depend on the vector width (no fused multiply-adds), so the
 // results are the same bitwise on either instruction set (checked by the tests). The reciprocals
 // the terms share are taken once per pair (measured 4 % faster than dividing in every term).
@@ -41,16 +41,14 @@ struct PairOrigin {
     bool fluid, force, diffuse;
 };
 
-// What the pair terms read of each neighbour j, packed into one record per particle (written by
-// each pass's pre-pass): velocity, density, P/rho^2 and, in 3-D, the mass, in one 32-byte (2-D)
-// or 64-byte (3-D) block. The scan copies a neighbour's record into the batch with the pair, so
-// that the vectorised terms read contiguous memory instead of gathering four or five arrays lane
-// by lane (GCC emulates each gather with scalar loads).
+// The fields the pair terms read of the neighbours j (raw arrays, so that they can be gathered).
 template <int Dim>
-struct NeighbourRecord {
-    static constexpr int stride = Dim == 2 ? 4 : 8;  // doubles per particle
-    static constexpr int velocity = 0, density = Dim, p_over_rho2 = Dim + 1, mass = Dim + 2;
-    static constexpr bool holds_mass = mass < stride;
+struct PairFields {
+    const Real* velocity;  // Dim per particle
+    const Real* density;
+    const Real* mass;
+    const Real* p_over_rho2;
+    const std::uint8_t* kind;
 };
 
 template <int Dim, class Kernel, class F>
@@ -58,12 +56,8 @@ struct HalfPairBatch {
     using P = PairReal;
     static constexpr int capacity = 64;
     int size = 0;
-    using Record = NeighbourRecord<Dim>;
-    static constexpr int R = Record::stride;
-    // Filled by the scan: the neighbour, its record (and in 2-D its mass), x_ij, r^2.
+    // Filled by the scan.
     alignas(64) std::int32_t j[capacity];
-    alignas(64) Real nb[capacity][R];
-    alignas(64) Real m[Record::holds_mass ? 1 : capacity];
     alignas(64) P dx[Dim][capacity];
     alignas(64) P r2[capacity];
     // Filled by evaluate(), per pair: the terms i receives and those j receives.
@@ -76,25 +70,24 @@ struct HalfPairBatch {
     // Adds the listed candidates c.j[q ..] of a point at x (half_pair_list.hpp, whose kinds are
     // already filtered) that lie within the support, in order, until the batch is full; returns
     // the first q not examined (c.count unless the batch filled up first). points: the
-    // positions, Dim per point; records and mass: every point's (NeighbourRecord). x_iq and r^2 as
-    // the cell scan computes them (x + shift - x_j).
+    // positions, Dim per point. x_iq and r^2 as the cell scan computes them (x + shift - x_j).
     template <class List>
-    std::uint32_t collect(const Real* points, const Real* records, const Real* mass, const typename List::Candidates& c,
-                          std::uint32_t q, const Vec<Dim>& x, Real support2, const List& list) {
+    std::uint32_t collect(const Real* points, const typename List::Candidates& c, std::uint32_t q, const Vec<Dim>& x,
+                          Real support2, const List& list) {
         const Vec<Dim> x_unshifted = x + Vec<Dim>::Zero();
         for (; q < c.count && size < capacity; ++q) {
             const std::uint32_t jj = c.j[q];
             const Vec<Dim> xs = c.shift ? Vec<Dim>(x + list.shift_vector(c.shift[q])) : x_unshifted;
             const Vec<Dim> x_iq = xs - Eigen::Map<const Vec<Dim>>(points + Dim * static_cast<std::size_t>(jj));
             const Real rr = x_iq.squaredNorm();
-            if (rr < support2) add(jj, x_iq, rr, records, mass);
+            if (rr < support2) add(jj, x_iq, rr);
         }
         return q;
     }
 
     // The terms of every pair in the batch (no sums: those follow in pair order).
     void evaluate(const Kernel& kernel, const PairConstants& pc, const InteractionParams<Dim>& prm,
-                  const PairOrigin<Dim>& o) {
+                  const PairOrigin<Dim>& o, const PairFields<Dim>& nb) {
         // The loop runs over a whole number of the widest vectors: a batch of one point's half
         // pairs is short (about 10 in 2-D), and the remainder a vector loop leaves to scalar code
         // took a third of the pair terms' time. The lanes beyond size repeat pair 0 (a real
@@ -102,8 +95,6 @@ struct HalfPairBatch {
         const int n = padded_size();
         for (int k = size; k < n; ++k) {
             j[k] = j[0];
-            for (int c = 0; c < R; ++c) nb[k][c] = nb[0][c];
-            if constexpr (!Record::holds_mass) m[k] = m[0];
             for (int d = 0; d < Dim; ++d) dx[d][k] = dx[d][0];
             r2[k] = r2[0];
         }
@@ -119,15 +110,16 @@ struct HalfPairBatch {
         // would go through memory and keep GCC from vectorising it.)
 #pragma omp simd
         for (int k = 0; k < n; ++k) {
+            const std::int32_t jj = j[k];
             const P rr = r2[k];
             const P gf = kernel.gradient_factor(std::sqrt(rr));
             const P x0 = dx[0][k], x1 = dx[1][k], x2 = Dim == 3 ? dx[z][k] : P(0);
             const P g0 = x0 * gf, g1 = x1 * gf, g2 = x2 * gf;  // grad_i W_ij = -grad_j W_ji
-            const Real* rec = nb[k];
-            const P u0 = P(o.velocity[0] - rec[Record::velocity]), u1 = P(o.velocity[1] - rec[Record::velocity + 1]),
-                    u2 = Dim == 3 ? P(o.velocity[z] - rec[Record::velocity + z]) : P(0);
-            const Real rho_j_state = rec[Record::density];
-            const P rho_j = P(rho_j_state), m_j = P(mass_of(k));
+            const std::int32_t vj = Dim * jj;
+            const P u0 = P(o.velocity[0] - nb.velocity[vj]), u1 = P(o.velocity[1] - nb.velocity[vj + 1]),
+                    u2 = Dim == 3 ? P(o.velocity[z] - nb.velocity[vj + z]) : P(0);
+            const Real rho_j_state = nb.density[jj];
+            const P rho_j = P(rho_j_state), m_j = P(nb.mass[jj]);
             const P u_dot_x = dot(u0, u1, u2, x0, x1, x2), u_dot_g = dot(u0, u1, u2, g0, g1, g2);
             const P inv_r2_eta2 = P(1) / (rr + eta2);
             [[maybe_unused]] P inv_rho_j = P(0);
@@ -144,7 +136,7 @@ struct HalfPairBatch {
                 diffusion_j[k] = density_diffusion_rate(two_delta_h_c, m_i, -rho_ij, -hyd, inv_rho_i, x_dot_g, inv_r2_eta2);
             }
             // Eq. 2.26 and 2.36 per unit neighbour mass: symmetric in i and j.
-            P s = pressure_term(P(1), pr2_i, P(rec[Record::p_over_rho2]));
+            P s = pressure_term(P(1), pr2_i, P(nb.p_over_rho2[jj]));
             [[maybe_unused]] P inv_rho_sum = P(0);
             if constexpr (F::viscosity != ViscosityType::none) inv_rho_sum = P(1) / (rho_i + rho_j);
             if constexpr (F::viscosity == ViscosityType::artificial)
@@ -190,17 +182,8 @@ struct HalfPairBatch {
     }
 
 private:
-    // Pair k's neighbour mass: from its record in 3-D, from m in 2-D (a 2-D record is full).
-    Real mass_of(int k) const {
-        if constexpr (Record::holds_mass) return nb[k][Record::holds_mass ? Record::mass : 0];
-        else return m[k];
-    }
-
-    void add(std::uint32_t index, const Vec<Dim>& x_iq, Real r_squared, const Real* records, const Real* mass) {
+    void add(std::uint32_t index, const Vec<Dim>& x_iq, Real r_squared) {
         j[size] = static_cast<std::int32_t>(index);
-        const Real* rec = records + static_cast<std::size_t>(R) * index;
-        for (int c = 0; c < R; ++c) nb[size][c] = rec[c];
-        if constexpr (!Record::holds_mass) m[size] = mass[index];
         for (int d = 0; d < Dim; ++d) dx[d][size] = P(x_iq[d]);
         r2[size] = P(r_squared);
         ++size;

@@ -98,13 +98,11 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     // and position divergence. (The viscous rate's maximum is one number for all particles.)
     constexpr int ACC = 0, DRHO = Dim, GRAD_C = Dim + 1, DIV = 2 * Dim + 1;
     // Each particle's sums padded to a multiple of 32 bytes, so that they never straddle two
-    // cache lines (24 bytes in 2-D would).
+    // cache lines (24 bytes in 2-D would). SPHLAB_PAD_SUMS=0 (benchmark variant) leaves them unpadded.
     constexpr int W = SPHLAB_PAD_SUMS ? ((F::shifting ? 2 * Dim + 2 : Dim + 1) + 3) / 4 * 4
                                       : (F::shifting ? 2 * Dim + 2 : Dim + 1);
     // (thread_local: see compute_interactions.)
-    using Record = NeighbourRecord<Dim>;
-    constexpr int R = Record::stride;
-    static thread_local std::vector<Real> records, sums;
+    static thread_local std::vector<Real> p_over_rho2, sums;
     static thread_local std::vector<std::uint8_t> wall_cut;
     // The half stencil's candidates from the last sort, built by the first pass after each sort;
     // two walls never interact (a wall or body sees only fluid, and outflow particles).
@@ -112,15 +110,16 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     this_threads_list.update(cells, pos,
                              [kind](std::uint32_t k, std::uint32_t q) { return !(is_wall(kind[k]) && is_wall(kind[q])); });
     const HalfPairList<Dim>& list = this_threads_list;  // the caller's, also in the parallel region
-    records.resize(ps.size() * R);
+    p_over_rho2.resize(ps.size());
     sums.resize(ps.size() * W);
     if (!prm.wall_cuts.empty()) wall_cut.resize(ps.size());
-    Real* rec = records.data();
+    Real* pr2 = p_over_rho2.data();
     Real* sum = sums.data();
     std::uint8_t* cut = prm.wall_cuts.empty() ? nullptr : wall_cut.data();
     const ColourTiles<Dim>& tiles = cells.tiles();
 
     const Real support2 = cells.support_squared();
+    const PairFields<Dim> fields{vel->data(), rho, mass, pr2, kind};
     // The pairs of the points of one tile: each point's listed candidates within the support are
     // collected into a batch, their terms evaluated together (half_pair_batch.hpp), then summed in
     // pair order: i's terms here, j's straight to j.
@@ -129,7 +128,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     // the tile's work is scalar, compiled once.
     using Batch = HalfPairBatch<Dim, Kernel, F>;
     auto evaluate = [&](auto /*isa_tag*/, Batch& batch, const PairOrigin<Dim>& o) {
-        batch.evaluate(kernel, pc, prm, o);
+        batch.evaluate(kernel, pc, prm, o, fields);
     };
     // Returns the tile's largest viscous rate.
     auto tile_pairs = [&](std::uint32_t tile) -> Real {
@@ -145,7 +144,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
             o.density = rho[i];
             o.inv_density = 1.0 / o.density;
             o.mass = mass[i];
-            o.p_over_rho2 = rec[static_cast<std::size_t>(i) * R + Record::p_over_rho2];
+            o.p_over_rho2 = pr2[i];
             o.volume = o.mass * o.inv_density;
             o.fluid = fluid_i;
             o.force = end_i.force;
@@ -224,7 +223,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                 batch.size = 0;
             };
             for (std::uint32_t q = 0; q < candidates.count;) {
-                q = batch.collect(points, rec, mass, candidates, q, pos[i], support2, list);
+                q = batch.collect(points, candidates, q, pos[i], support2, list);
                 if (q < candidates.count) flush();  // the batch filled up
             }
             flush();
@@ -244,11 +243,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     {
 #pragma omp for schedule(static)
         for (std::ptrdiff_t i = 0; i < n; ++i) {
-            Real* rec_i = rec + i * R;  // NeighbourRecord
-            for (int d = 0; d < Dim; ++d) rec_i[Record::velocity + d] = vel[i][d];
-            rec_i[Record::density] = rho[i];
-            rec_i[Record::p_over_rho2] = pressure[i] / (rho[i] * rho[i]);
-            if constexpr (Record::holds_mass) rec_i[Record::holds_mass ? Record::mass : 0] = mass[i];
+            pr2[i] = pressure[i] / (rho[i] * rho[i]);
             std::fill(sum + i * W, sum + (i + 1) * W, 0.0);
             if (cut) cut[i] = is_cut_wall(kind[i], pos[i], prm);
         }
