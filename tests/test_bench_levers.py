@@ -3,6 +3,8 @@ Markdown table from a synthetic report."""
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from sphlab import bench_levers as bl
@@ -43,7 +45,7 @@ def test_a_commit_variant_outside_git_history_is_a_clear_error(tmp_path):
         bl.build_variant("before_pair_batch", tree, tmp_path / "scratch")
 
 
-def test_markdown_table_from_synthetic_report(tmp_path):
+def test_markdown_table_from_synthetic_report(tmp_path, monkeypatch):
     acc = {"dambreak_impact_T": 2.98, "dambreak_final_kinetic_energy": 38.0, "dambreak_digest": "a",
            "taylor_green_digest": "b", "taylor_green_max_velocity_error": 0.009, "dambreak_max_position_diff_dx": 0.0,
            "dambreak_velocity_rms_rel_diff": 0.0, "tg_max_position_diff_dx": 0.0, "tg_velocity_rms_rel_diff": 0.0}
@@ -61,6 +63,16 @@ def test_markdown_table_from_synthetic_report(tmp_path):
     assert "differ (roundoff)" in next(r for r in rows if "fast_math" in r)
     assert "## Not tried" in md and all(name in md for name, _ in bl.NOT_TRIED)
     assert "single-precision" not in md.split("## Not tried")[1]  # measured since: variant float_pair_terms
+    # Every row has the header's 9 cells: a "|" in a description is escaped.
+    header = next(ln for ln in md.splitlines() if ln.startswith("| lever"))
+    cells = lambda line: len(re.split(r"(?<!\\)\|", line))  # noqa: E731
+    assert all(cells(r) == cells(header) for r in rows)
+    piped = {**bl.VARIANTS, "piped": bl.Variant("i", "tests |rho/rho0 - 1| per particle", "-DX=1")}
+    monkeypatch.setattr(bl, "VARIANTS", piped)
+    md = bl.markdown({**report, "results": {**report["results"], "piped": report["results"]["fast_math"]},
+                      "accuracy": {**report["accuracy"], "piped": acc}})
+    row = next(ln for ln in md.splitlines() if ln.startswith("| (") and "piped" in ln)
+    assert cells(row) == cells(header) and "\\|rho/rho0 - 1\\|" in row
 
 
 def test_interleaved_scene_variants_cover_the_same_steps():

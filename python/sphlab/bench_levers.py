@@ -123,9 +123,10 @@ VARIANTS: dict[str, Variant] = {
                                       "vectorised pair terms read contiguous memory instead of gathering four or five "
                                       "arrays lane by lane (commit c9e45c6; 24 bytes per particle more in 2-D)",
                                  commit="c9e45c6"),
-    "density_check_by_division": Variant("i", "the engine before the step's state check tested the density as bounds "
-                                              "(commit 1bd61be): |rho/rho0 - 1| > limit, one division per particle "
-                                              "per step", commit="1bd61be"),
+    "density_check_by_bounds": Variant("i", "the step's state check tests the density against two bounds, "
+                                            "rho0 (1 -/+ limit), instead of dividing rho by rho0 for every particle "
+                                            "(commit b06784f; the division was a third of that check's profile "
+                                            "samples, the check 2.8 % of the run)", commit="b06784f"),
     "unpadded_sums": Variant("d", "each particle's sums in the half-pair loop unpadded (24 bytes in 2-D, where the "
                                   "default pads them to 32 so that none straddles two cache lines)",
                              "-DSPHLAB_PAD_SUMS=0"),
@@ -409,7 +410,8 @@ def markdown(report: dict[str, Any]) -> str:
         fmt = lambda x: f"{x:.3f}" if x is not None else "-"  # noqa: E731
         cmd = f"`python -m sphlab.bench_levers --variants {name}`" if name != "default" else \
             "`python -m sphlab.bench_levers`"
-        lines.append(f"| ({v.lever}) | {name} | {v.changed} | {fmt(r1)} | {fmt(r2)} | "
+        changed = v.changed.replace("|", "\\|")  # a table cell
+        lines.append(f"| ({v.lever}) | {name} | {changed} | {fmt(r1)} | {fmt(r2)} | "
                      f"{'/'.join(f'{x:.2f}' for x in thr.values())} | {resnote} | "
                      f"{verdict(name, r1, r2, same)} | {cmd} |")
     spread = report.get("default_spread", {})

@@ -60,14 +60,11 @@ template <int Dim>
 Failure check_state(const ParticleSet<Dim>& ps, Real rho0, Real max_deviation, const Vec<Dim>& lower,
                     const Vec<Dim>& upper, const std::array<bool, Dim>& periodic, Real& max_displacement) {
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps.size());
-    // |rho/rho0 - 1| > max_deviation as bounds on rho (no division per particle: it was a third of
-    // this pass's time).
-    const Real rho_low = rho0 * (1.0 - max_deviation), rho_high = rho0 * (1.0 + max_deviation);
     auto bad = [&](std::ptrdiff_t i) -> int {
         const bool finite = ps.position[i].allFinite() && ps.velocity[i].allFinite() && std::isfinite(ps.density[i]);
         if (!finite) return 1;
         if (!is_fluid(ps.kind[i])) return 0;
-        if (ps.density[i] < rho_low || ps.density[i] > rho_high) return 2;
+        if (std::abs(ps.density[i] / rho0 - 1.0) > max_deviation) return 2;
         for (int a = 0; a < Dim; ++a)
             if (!periodic[a] && (ps.position[i][a] < lower[a] || ps.position[i][a] >= upper[a])) return 3;
         return 0;
