@@ -80,6 +80,9 @@ VARIANTS: dict[str, Variant] = {
     "no_lto": Variant("a", "no link-time optimisation (CMAKE_INTERPROCEDURAL_OPTIMIZATION=OFF: pybind11 then "
                            "adds no -flto), for the build time", cmake=(("CMAKE_INTERPROCEDURAL_OPTIMIZATION", "OFF"),)),
     "march_native": Variant("a", "-march=native (AVX-512 on this CPU) instead of portable x86-64", "-march=native"),
+    "tune_icelake": Variant("a", "-mtune=icelake-server (instruction scheduling and cost model of this CPU kind, still "
+                                 "portable x86-64: GCC's generic tuning emulates the AVX2 copy's gathers with scalar "
+                                 "loads, this tuning emits vgatherdpd)", "-mtune=icelake-server"),
     "fast_math": Variant("b", "-ffast-math", "-ffast-math"),
     "cell_index_only": Variant("d", "particles stay in storage order, the cell list holds their indices (one "
                                     "indirection per candidate, pair loop in cell order through the index); no "
