@@ -99,8 +99,8 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     constexpr int ACC = 0, DRHO = Dim, GRAD_C = Dim + 1, DIV = 2 * Dim + 1;
     // Each particle's sums padded to a multiple of 32 bytes, so that they never straddle two
     // cache lines (24 bytes in 2-D would). SPHLAB_PAD_SUMS=0 (benchmark variant) leaves them unpadded.
-    constexpr int W = SPHLAB_PAD_SUMS ? ((F::shifting ? 2 * Dim + 2 : Dim + 1) + 3) / 4 * 4
-                                      : (F::shifting ? 2 * Dim + 2 : Dim + 1);
+    constexpr int used = F::shifting ? 2 * Dim + 2 : Dim + 1;
+    constexpr int W = SPHLAB_PAD_SUMS ? (used + 3) / 4 * 4 : used;
     // (thread_local: see compute_interactions.)
     static thread_local std::vector<Real> p_over_rho2, sums;
     static thread_local std::vector<std::uint8_t> wall_cut;
