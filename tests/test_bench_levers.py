@@ -32,7 +32,8 @@ def test_timed_scenes_are_the_dam_break_or_a_study_smoke_scene():
     jet = timed_scene({"scene": "square_jet"})
     assert jet.dimension == 3 and jet.open_boundaries
     assert timed_scene({"scene": "dambreak", "resolution": 10, "inviscid": False}).dimension == 2
-    assert set(STUDY_SCENES) >= {"square_jet", "cylinder", "cube"}
+    assert set(STUDY_SCENES) >= {"square_jet", "cylinder", "cube", "hull"}
+    assert timed_scene({"scene": "hull"}).symmetry_plane == "-y"
     with pytest.raises(ValueError, match="square_jet"):
         timed_scene({"scene": "round_jet"})
 

@@ -6,8 +6,9 @@ and with shifting the concentration gradient and position divergence) must agree
 the largest difference over the largest magnitude below 1e-11 (measured: 0 to 5e-13, the largest
 for the near-zero concentration gradient of the Taylor-Green lattice). The open-boundary scenes
 (inflow and outflow buffers, walls at an outlet, with and without shifting and bodies) check the
-one-sided rules the half-pair loop applies to each end of a pair. Scenes the half-pair loop does
-not cover (symmetry plane, SPS) run the gather loop itself: there the difference is exactly zero."""
+one-sided rules the half-pair loop applies to each end of a pair; the symmetry-plane scenes (2-D
+and 3-D, with a moving body, with SPS, the planing hull's smoke scene) its pairs of a particle
+and a neighbour's mirror image; the SPS scenes also the stress each pass builds for the next."""
 
 from __future__ import annotations
 
@@ -22,7 +23,8 @@ from sphlab.bench_processes import timed_scene
 from sphlab.engine import build_simulation
 from sphlab.scene import ArtificialViscosity, Body, LaminarViscosity, Physics, SPSViscosity
 from sphlab.scenes import hydrostatic_tank, open_channel, taylor_green
-from sphlab.studies import dambreak
+from sphlab.studies import dambreak, hull
+from test_symmetry_plane import collapse_2d, collapse_3d
 
 TOLERANCE = 1e-11
 
@@ -39,6 +41,12 @@ def _tank_with_body():
     block = geometry.box((0.2, 0.14), (0.3, 0.24), 0.02)
     scene.fluids[0].points = geometry.remove_near(scene.fluids[0].points, block, 0.01)
     scene.bodies = [Body("block", block, motion=None)]
+    return scene
+
+
+def _collapse_3d_artificial():
+    scene = collapse_3d(True)
+    scene.physics = dataclasses.replace(scene.physics, viscosity=ArtificialViscosity(0.02))
     return scene
 
 
@@ -70,9 +78,12 @@ HALF_PAIR_SCENES = {
     "tank_with_body": (_tank_with_body, 0.02),
     "dambreak_3d": (lambda: dambreak_3d_scene(8, "verlet"), 0.05),
     "still_water_3d": (lambda: still_water_scene(12, "symplectic"), 0.02),
-}
-GATHER_SCENES = {
+    "collapse_2d_symmetry_plane": (lambda: collapse_2d(True), 0.05),
+    "collapse_3d_symmetry_plane_body": (_collapse_3d_artificial, 0.03),
+    "hull_smoke_symmetry_plane": (lambda: hull.build(dict(hull.PRESETS["smoke"])), 0.1),
     "sps_taylor_green": (_sps_taylor_green, 0.02),
+    "sps_collapse_3d_symmetry_plane_body": (lambda: collapse_3d(True), 0.03),
+    "sps_hull_smoke_symmetry_plane": (lambda: hull.build({**hull.PRESETS["smoke"], "viscosity_model": "sps"}), 0.1),
 }
 
 
@@ -87,16 +98,11 @@ def test_half_pairs_equal_the_gather_loop_to_round_off(name: str) -> None:
     make, t = HALF_PAIR_SCENES[name]
     diff = _difference(make, t)
     assert set(diff) >= {"acceleration", "density_rate", "max_viscous_rate"}
+    if name.startswith("sps_"):
+        assert "sps_stress" in diff
     bad = {k: v for k, v in diff.items() if not v < TOLERANCE}
     assert not bad, bad
     assert any(v > 0 for v in diff.values()), "the two forms sum in different orders: some round-off is expected"
-
-
-@pytest.mark.parametrize("name", list(GATHER_SCENES))
-def test_scenes_the_half_pairs_do_not_cover_run_the_gather_loop(name: str) -> None:
-    make, t = GATHER_SCENES[name]
-    diff = _difference(make, t)
-    assert all(v == 0.0 for v in diff.values()), diff
 
 
 @pytest.mark.parametrize("name", list(OPEN_SCENES))

@@ -2,7 +2,8 @@
 may have moved half the skin since the last sort, and searches around the cell each was sorted
 into. The search must then still find exactly the pairs within the support (brute force on the
 moved points), as must the half-pair loop's list of candidates built at the sort; beyond half the
-skin the cells can miss pairs (so the bound matters); a run that sorts lazily matches one that
+skin the cells can miss pairs (so the bound matters); so must the list of a point and the mirror
+images of its neighbours across a symmetry plane; a run that sorts lazily matches one that
 sorts every step to round-off, sorting far less often, with open boundaries too."""
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from test_neighbours import NONINT, NONINT_SUPPORT, brute_pairs, case_ids, periodic_cases, uniform_points
+from test_neighbours import AMBIGUOUS, NONINT, NONINT_SUPPORT, brute_pairs, case_ids, periodic_cases, uniform_points
 
 from sphlab import _engine, bench, scenes
 from sphlab.engine import build_simulation
@@ -66,6 +67,60 @@ def test_every_pair_found_after_moves_within_half_the_skin(dim: int, periodic: t
         for search in SEARCHES:
             got = moved_pairs(points, moved, lower, upper, periodic, support, requested, search)
             assert not (expected - got - ambiguous) and not (got - expected - ambiguous), search
+
+
+def brute_mirror_pairs(points: np.ndarray, lower, upper, periodic, support: float, axis: int,
+                       side: int) -> tuple[set, set]:
+    """All (k, j), j == k included, with point k closer than support to the image of point j
+    across the plane on face ``side`` of ``axis`` (minimum image elsewhere); and the ambiguous ones."""
+    extent = np.asarray(upper, float) - np.asarray(lower, float)
+    plane = lower[axis] if side < 0 else upper[axis]
+    images = points.copy()
+    images[:, axis] = 2 * plane - images[:, axis]
+    r2 = np.zeros((len(points), len(points)))
+    for a in range(points.shape[1]):
+        d = points[:, None, a] - images[None, :, a]
+        if periodic[a]:
+            d -= extent[a] * np.round(d / extent[a])
+        r2 += d * d
+    k, j = np.nonzero(r2 < support * support)
+    ak, aj = np.nonzero(np.abs(np.sqrt(r2) - support) < AMBIGUOUS * support)
+    return set(zip(k.tolist(), j.tolist())), set(zip(ak.tolist(), aj.tolist()))
+
+
+# (dim, mirror axis, face side, periodic axes): every axis and face, with another axis periodic.
+MIRROR_CASES = [(2, 0, -1, (False, True)), (2, 1, 1, (True, False)), (2, 1, -1, (False, False)),
+                (3, 0, 1, (False, False, True)), (3, 1, -1, (True, False, False)), (3, 2, 1, (True, True, False)),
+                (3, 2, -1, (False, False, False))]
+
+
+@pytest.mark.parametrize("dim,axis,side,periodic", MIRROR_CASES,
+                         ids=[f"{d}d-axis{a}{'+' if s > 0 else '-'}" for d, a, s, _ in MIRROR_CASES])
+def test_mirror_pairs_found_after_moves_within_half_the_skin(dim: int, axis: int, side: int,
+                                                             periodic: tuple[bool, ...]) -> None:
+    """The symmetry plane's list (mirror_pair_list.hpp), built at the sort, searched after moves
+    of up to half the skin, gives exactly the pairs of a point and a neighbour's image (brute
+    force), each once, a point's own image included."""
+    rng = np.random.default_rng(40 + 10 * dim + 3 * axis + side)
+    lower, upper = (np.asarray(b, float) for b in NONINT[dim])
+    support, requested = NONINT_SUPPORT, 0.2 * NONINT_SUPPORT
+    skin = skin_of(lower, upper, periodic, support, requested)
+    points = uniform_points(rng, 900 if dim == 2 else 1500, lower, upper)
+    fn = _engine.mirror_pairs_2d if dim == 2 else _engine.mirror_pairs_3d
+    for fraction in (0.5 * (1 - 1e-9), 0.3):
+        moved = displaced(rng, points, lower, upper, periodic, fraction * skin)
+        expected, ambiguous = brute_mirror_pairs(moved, lower, upper, periodic, support, axis, side)
+        assert len(expected) > 50 and any(k == j for k, j in expected)
+        k, j = fn(points, lower, upper, list(periodic), support, axis, side, requested, moved)
+        got = set(zip(np.asarray(k).tolist(), np.asarray(j).tolist()))
+        assert len(got) == len(k), "a pair was reported more than once"
+        assert not (expected - got - ambiguous) and not (got - expected - ambiguous)
+
+
+def test_mirror_pairs_refuse_a_periodic_plane_axis() -> None:
+    lower, upper = np.zeros(2), np.ones(2)
+    with pytest.raises(ValueError, match="periodic"):
+        _engine.mirror_pairs_2d(np.full((4, 2), 0.5), lower, upper, [True, False], 0.1, 0, -1)
 
 
 def test_moves_beyond_half_the_skin_can_lose_pairs() -> None:

@@ -6,10 +6,11 @@ ways. Measured at T = t sqrt(g/a) = 1.6 (a/dx = 20): the half reproduces the who
 (front 1e-13 dx, probe pressures 3e-13 of the peak, kinetic energy 4e-15), because the images
 are exactly the particles the whole run has on the other side.
 3-D: a block of water collapsing in a box, symmetric in y, with SPS viscosity and a body (a
-submerged plate moving along x) across the plane: body force x and z of the half within 1e-5
-of half the whole's (t = 0.25 s; the test runs to 0.1 s); kinetic energy 1.3e-5. Not round-off
-here: the image search uses the particles' current cells, the whole run's search their sorted
-cells, so pairs at the edge of the support (where W ~ 0) can differ at the half step.
+submerged plate moving along x) across the plane: to t = 0.1 s the half's body force x and z are
+half the whole's within 1e-14 of the largest, and the kinetic energy ratio 1 within 5e-15
+(measured). Round-off here too, since the half-pair loop runs both: the images are listed from
+the cells the particles were sorted into, as the whole run's pairs are, and an image carries the
+reflected SPS stress R tau R (the gather loop once took the neighbour's own, 1e-5 off at 0.25 s).
 """
 
 import math
@@ -105,10 +106,10 @@ def test_half_domain_reproduces_the_whole_3d_with_a_body_and_sps():
     scale = np.abs(f_whole[:, [0, 2]]).max()
     for axis in (0, 2):  # x and z: half of the whole's
         err = np.abs(f_whole[:, axis] - 2 * f_half[:, axis]).max() / scale
-        assert err < 1e-3, (axis, err)
-    assert np.abs(f_whole[:, 1]).max() < 1e-9 * scale  # the whole is symmetric: no side force
+        assert err < 1e-11, (axis, err)
+    assert np.abs(f_whole[:, 1]).max() < 1e-11 * scale  # the whole is symmetric: no side force
     ke_ratio = whole["kinetic_energy"].values[1:] / (2 * half["kinetic_energy"].values[1:])
-    assert np.abs(ke_ratio - 1).max() < 1e-3, ke_ratio
+    assert np.abs(ke_ratio - 1).max() < 1e-11, ke_ratio
 
 
 def test_bad_symmetry_planes_are_refused():

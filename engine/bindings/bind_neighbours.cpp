@@ -4,6 +4,7 @@
 #include "common.hpp"
 #include "sphlab/neighbours/cell_list.hpp"
 #include "sphlab/neighbours/half_pair_list.hpp"
+#include "sphlab/neighbours/mirror_pair_list.hpp"
 
 namespace sphlab::bindings {
 
@@ -77,6 +78,48 @@ py::tuple pairs(const PointArray& points, const Vec<Dim>& lower, const Vec<Dim>&
                           copy_reshaped(second, {static_cast<py::ssize_t>(second.size())}));
 }
 
+#if !SPHLAB_CELL_INDEX_ONLY
+// Every (k, j), k's position against the mirror image of j's, closer than support across the
+// plane on the face `side` (-1 lower, +1 upper) of axis `axis`, through the mirror-pair list
+// built where the points were sorted and searched where they are now (moved).
+template <int Dim>
+py::tuple mirror_pairs(const PointArray& points, const Vec<Dim>& lower, const Vec<Dim>& upper,
+                       const std::array<bool, Dim>& periodic, Real support, int axis, int side, Real skin,
+                       const std::optional<PointArray>& moved) {
+    if (axis < 0 || axis >= Dim) throw std::invalid_argument("axis: must be an axis index, 0 to " + std::to_string(Dim - 1));
+    if (side != -1 && side != 1) throw std::invalid_argument("side: must be -1 (lower face) or +1 (upper face)");
+    if (periodic[axis]) throw std::invalid_argument("periodic: the symmetry plane's axis cannot be periodic");
+    std::vector<Vec<Dim>> pts = to_points<Dim>(points, "points");
+    std::vector<Vec<Dim>> now = moved ? to_points<Dim>(*moved, "moved") : pts;
+    if (now.size() != pts.size()) throw std::invalid_argument("moved: must have as many points as points");
+    CellList<Dim> cells;
+    cells.configure(Grid<Dim>::make(lower, upper, periodic, support, skin));
+    std::vector<std::uint32_t> order;
+    cells.sort(pts, order);
+    std::vector<Vec<Dim>> at_sort(pts.size()), sorted(pts.size());
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+        at_sort[k] = pts[order[k]];
+        sorted[k] = now[order[k]];
+    }
+    const Real plane = side < 0 ? lower[axis] : upper[axis];
+    MirrorPairList<Dim> list;
+    list.update(cells, at_sort, axis, plane, [](std::uint32_t, std::uint32_t) { return true; });
+    std::vector<std::int64_t> first, second;
+    for (std::size_t k = 0; k < sorted.size(); ++k) {
+        const auto c = list.of(static_cast<std::uint32_t>(k));
+        const Vec<Dim> x = MirrorPairList<Dim>::image(sorted[k], axis, plane);
+        for (std::uint32_t q = 0; q < c.count; ++q) {
+            const Vec<Dim> shift = c.shift ? list.shift_vector(c.shift[q]) : Vec<Dim>::Zero();
+            if ((x + shift - sorted[c.j[q]]).squaredNorm() >= support * support) continue;
+            first.push_back(order[k]);
+            second.push_back(order[c.j[q]]);
+        }
+    }
+    return py::make_tuple(copy_reshaped(first, {static_cast<py::ssize_t>(first.size())}),
+                          copy_reshaped(second, {static_cast<py::ssize_t>(second.size())}));
+}
+#endif
+
 template <int Dim>
 Real grid_skin(const Vec<Dim>& lower, const Vec<Dim>& upper, const std::array<bool, Dim>& periodic, Real support,
                Real skin) {
@@ -148,6 +191,18 @@ void bind_neighbours(py::module_& m) {
     m.def("neighbour_pairs_3d", &pairs<3>, py::arg("points"), py::arg("lower"), py::arg("upper"), py::arg("periodic"),
           py::arg("support"), py::arg("half") = false, py::arg("skin") = 0.0, py::arg("moved") = py::none(),
           py::arg("from_stored_cell") = false, py::arg("listed") = false, pairs_doc);
+#if !SPHLAB_CELL_INDEX_ONLY
+    const char* mirror_doc =
+        "Every (k, j) with point k closer than support to the mirror image of point j (j == k included) across "
+        "the symmetry plane on face side (-1 lower, +1 upper) of axis, through the mirror-pair list "
+        "(mirror_pair_list.hpp) built where the points were sorted, searched where they are now (moved).";
+    m.def("mirror_pairs_2d", &mirror_pairs<2>, py::arg("points"), py::arg("lower"), py::arg("upper"),
+          py::arg("periodic"), py::arg("support"), py::arg("axis"), py::arg("side"), py::arg("skin") = 0.0,
+          py::arg("moved") = py::none(), mirror_doc);
+    m.def("mirror_pairs_3d", &mirror_pairs<3>, py::arg("points"), py::arg("lower"), py::arg("upper"),
+          py::arg("periodic"), py::arg("support"), py::arg("axis"), py::arg("side"), py::arg("skin") = 0.0,
+          py::arg("moved") = py::none(), mirror_doc);
+#endif
     const char* skin_doc = "The skin the cells of Grid::make(..., support, skin) give (how far a search reaches "
                            "beyond the support; a point may move half of it before the next sort).";
     m.def("neighbour_grid_skin_2d", &grid_skin<2>, py::arg("lower"), py::arg("upper"), py::arg("periodic"),

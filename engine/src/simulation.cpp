@@ -331,6 +331,8 @@ std::vector<std::pair<std::string, Real>> Simulation<Dim>::interaction_forms_dif
         out.emplace_back("concentration_gradient", relative(a.concentration_gradient, b.concentration_gradient));
         out.emplace_back("position_divergence", relative(a.position_divergence, b.position_divergence));
     }
+    // The SPS stress each pass builds for the next (after the pass, in sps_stress).
+    if (ps_.with_sps) out.emplace_back("sps_stress", relative(a.sps_stress, b.sps_stress));
     return out;
 }
 

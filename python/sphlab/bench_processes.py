@@ -46,6 +46,7 @@ STUDY_SCENES = {
     "plane_jet": ("jet", {"case": "plane"}),         # 2-D
     "cylinder": ("cylinder", {}),                     # 2-D, a body in an open channel
     "cube": ("cube", {}),                             # 3-D, a body in an open channel
+    "hull": ("hull", {}),                             # 3-D, a moving body, a symmetry plane
 }
 
 

@@ -45,11 +45,38 @@ inline Tensor<Dim> velocity_gradient_term(Real volume_l, const Vec<Dim>& u_kl, c
     return -volume_l * u_kl * grad_w.transpose();
 }
 
-// tau*_k / rho_k^2 from the velocity gradient at k (the quantity the momentum sum of Eq. 2.47
-// pairs up). smagorinsky_dx2 = (C_s dx)^2, blin_dx2 = (2/3) C_I dx^2.
+// The pair's contribution to the strain rate S = (G + G^T) / 2 at k, the symmetric part of
+// velocity_gradient_term (all the closure reads of G), in SymTensor order.
 template <int Dim>
-inline SymTensor<Dim> sps_stress(const Tensor<Dim>& velocity_gradient, Real smagorinsky_dx2, Real blin_dx2, Real rho_k) {
-    SymTensor<Dim> s = symmetric_part<Dim>(velocity_gradient);
+inline SymTensor<Dim> strain_rate_term(Real volume_l, const Vec<Dim>& u_kl, const Vec<Dim>& grad_w) {
+    return symmetric_part<Dim>(velocity_gradient_term<Dim>(volume_l, u_kl, grad_w));
+}
+
+// Whether component c (SymTensor order) of a symmetric tensor changes sign under the reflection
+// of `axis`, R t R: the off-diagonal components with exactly one index on that axis.
+template <int Dim>
+constexpr bool flips_under_reflection(int c, int axis) {
+    if (c < Dim) return false;
+    if constexpr (Dim == 2) {
+        return true;  // xz: one index on either axis
+    } else {
+        const int a = c == 3 ? 0 : c == 4 ? 0 : 1, b = c == 3 ? 1 : 2;  // xy, xz, yz
+        return (a == axis) != (b == axis);
+    }
+}
+
+// R t R for the reflection R of `axis` (a mirror image's stress across a symmetry plane).
+template <int Dim>
+inline SymTensor<Dim> reflected(SymTensor<Dim> t, int axis) {
+    for (int c = Dim; c < t.size(); ++c)
+        if (flips_under_reflection<Dim>(c, axis)) t[c] = -t[c];
+    return t;
+}
+
+// tau*_k / rho_k^2 from the strain rate at k (the quantity the momentum sum of Eq. 2.47 pairs
+// up). smagorinsky_dx2 = (C_s dx)^2, blin_dx2 = (2/3) C_I dx^2.
+template <int Dim>
+inline SymTensor<Dim> sps_stress_of_strain(const SymTensor<Dim>& s, Real smagorinsky_dx2, Real blin_dx2, Real rho_k) {
     Real s_dot_s = 0.0;  // S:S, off-diagonal components counted twice
     for (int a = 0; a < Dim; ++a) s_dot_s += s[a] * s[a];
     for (int a = Dim; a < s.size(); ++a) s_dot_s += 2.0 * s[a] * s[a];
@@ -60,6 +87,12 @@ inline SymTensor<Dim> sps_stress(const Tensor<Dim>& velocity_gradient, Real smag
     SymTensor<Dim> tau = 2.0 * nu_t * s;
     for (int a = 0; a < Dim; ++a) tau[a] -= (2.0 / 3.0) * nu_t * trace + blin_dx2 * s2;
     return tau / rho_k;
+}
+
+// The same from the velocity gradient at k.
+template <int Dim>
+inline SymTensor<Dim> sps_stress(const Tensor<Dim>& velocity_gradient, Real smagorinsky_dx2, Real blin_dx2, Real rho_k) {
+    return sps_stress_of_strain<Dim>(symmetric_part<Dim>(velocity_gradient), smagorinsky_dx2, blin_dx2, rho_k);
 }
 
 // m_l (tau*_k/rho_k^2 + tau*_l/rho_l^2) . grad_k W_kl  (third sum of Eq. 2.47)

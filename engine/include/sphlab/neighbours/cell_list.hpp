@@ -238,6 +238,18 @@ public:
         visit_axis<Dim - 1, true>(k, c, cursor, shift, false, ranges);
     }
 
+    // The full stencil around the cell of x (clamped into the grid, as for_each_neighbour
+    // searches) as ranges of stored points: calls ranges(begin, end, shift), shift the
+    // minimum-image shift to add to x, in the order for_each_neighbour scans them.
+    template <class G>
+    void for_each_range_around(const Vec<Dim>& x, G&& ranges) const {
+        std::array<int, Dim> c;
+        for (int a = 0; a < Dim; ++a) c[a] = grid_.coordinate(x[a], a);
+        std::array<int, Dim> cursor = c;
+        Vec<Dim> shift = Vec<Dim>::Zero();
+        visit_axis<Dim - 1, false>(0, c, cursor, shift, false, ranges);
+    }
+
     // The squared search radius: a candidate j is a neighbour where |dx|^2 < support_squared().
     Real support_squared() const { return support2_; }
 

@@ -1,110 +1,32 @@
-// The half stencil's candidate pairs, kept from one sort to the next (a Verlet list over the cell
-// list): after a sort, the half stencil of every point is scanned once for the points within the
-// support plus the cells' skin. Until the next sort no point moves by half the skin (Grid::skin),
-// so every pair within the support is among those candidates, and a search then tests only them:
-// by volume 5 in 6 are neighbours in 2-D with a 10 % skin, against 1 in 3.5 of the cells' points.
-// The candidates keep the cell scan's order (for_each_forward_range_of), so a pass over them meets
-// the neighbours in the order for_each_forward_neighbour_of does: results are bitwise those of
-// scanning the cells. Standalone like the cell list; tests/test_neighbour_skin.py checks it
-// against brute force after moves of up to half the skin.
+// The half stencil's candidate pairs (candidate_list.hpp): each point lists the points within
+// the support plus the skin that the cell list's half stencil (for_each_forward_range_of) reaches,
+// so that over all points every pair is listed once. By volume 5 in 6 of the candidates are
+// neighbours in 2-D with a 10 % skin, against 1 in 3.5 of the cells' points. The candidates keep
+// the half stencil's order: a pass over them meets the neighbours in the order
+// for_each_forward_neighbour_of does, bitwise the results of scanning the cells.
 #pragma once
 
-#include <algorithm>
-#include <array>
-#include <cstdint>
-#include <limits>
-#include <vector>
-
-#include "sphlab/neighbours/cell_list.hpp"
+#include "sphlab/neighbours/candidate_list.hpp"
 
 namespace sphlab {
 
 template <int Dim>
-class HalfPairList {
+class HalfPairList : public CandidateList<Dim> {
 public:
-    // Point k's candidates: j[0 .. count), with shift[c] (non-null where an axis is periodic) the
-    // code of the minimum-image shift to add to x_k (shift_vector).
-    struct Candidates {
-        const std::uint32_t* j;
-        const std::uint8_t* shift;
-        std::uint32_t count;
-    };
-
     // Rebuilds the list from the points as last sorted, unless it was built since that sort
     // (CellList::sort_id). keep(k, j): whether the pair of point k and its candidate j matters
     // (e.g. two walls never interact). Call it only while the points sit where they were sorted.
     template <class Keep>
     void update(const CellList<Dim>& cells, const std::vector<Vec<Dim>>& points, Keep&& keep) {
-        if (built_for_ == cells.sort_id() && first_.size() == points.size()) return;
-        build(cells, points, keep);
-        built_for_ = cells.sort_id();
+        if (this->current(cells, points.size())) return;
+        auto stencil = [&](std::uint32_t k, auto&& visit) {
+            const Vec<Dim>& x = points[k];
+            cells.for_each_forward_range_of(k, [&](std::uint32_t begin, std::uint32_t stop, const Vec<Dim>& shift) {
+                visit(x, begin, stop, shift);
+            });
+        };
+        this->build(cells, points, stencil, keep);
     }
-
-    Candidates of(std::uint32_t k) const {
-        const Chunk& c = chunks_[k / chunk_points];
-        const std::uint32_t f = first_[k];
-        const bool last = (k + 1) % chunk_points == 0 || k + 1 == first_.size();  // of its chunk
-        const std::uint32_t end = last ? static_cast<std::uint32_t>(c.j.size()) : first_[k + 1];
-        return {c.j.data() + f, periodic_ ? c.shift.data() + f : nullptr, end - f};
-    }
-    const Vec<Dim>& shift_vector(std::uint8_t code) const { return shifts_[code]; }
-
-private:
-    static constexpr std::uint32_t chunk_points = 2048;  // points per chunk, built by one thread
-    static constexpr int shift_codes = Dim == 2 ? 9 : 27;  // 3 per axis: -extent, 0, +extent
-
-    struct Chunk {
-        std::vector<std::uint32_t> j;
-        std::vector<std::uint8_t> shift;
-    };
-
-    template <class Keep>
-    void build(const CellList<Dim>& cells, const std::vector<Vec<Dim>>& points, Keep& keep) {
-        const Grid<Dim>& grid = cells.grid();
-        periodic_ = std::any_of(grid.periodic.begin(), grid.periodic.end(), [](bool p) { return p; });
-        for (int code = 0; code < shift_codes; ++code)
-            for (int a = 0, rest = code; a < Dim; ++a, rest /= 3) shifts_[code][a] = (rest % 3 - 1) * grid.extent[a];
-        // A pair within the support at a later step was within support + skin at the sort (each
-        // point moved less than half the skin); the relative 1e-9 covers the rounding of both.
-        const Real reach = grid.support + cells.skin();
-        const Real reach2 = std::isfinite(reach) ? reach * reach * (1.0 + 1e-9) : std::numeric_limits<Real>::infinity();
-        const std::uint32_t n = static_cast<std::uint32_t>(points.size());
-        first_.resize(n);
-        const std::ptrdiff_t chunks = (static_cast<std::ptrdiff_t>(n) + chunk_points - 1) / chunk_points;
-        chunks_.resize(static_cast<std::size_t>(chunks));
-#pragma omp parallel for schedule(dynamic, 1)
-        for (std::ptrdiff_t c = 0; c < chunks; ++c) {
-            Chunk& chunk = chunks_[static_cast<std::size_t>(c)];
-            chunk.j.clear();
-            chunk.shift.clear();
-            const std::uint32_t end = std::min<std::uint32_t>(n, static_cast<std::uint32_t>(c + 1) * chunk_points);
-            for (std::uint32_t k = static_cast<std::uint32_t>(c) * chunk_points; k < end; ++k) {
-                first_[k] = static_cast<std::uint32_t>(chunk.j.size());
-                const Vec<Dim> x = points[k];
-                cells.for_each_forward_range_of(k, [&](std::uint32_t begin, std::uint32_t stop, const Vec<Dim>& shift) {
-                    const Vec<Dim> xs = x + shift;
-                    const std::uint8_t code = shift_code(shift);
-                    for (std::uint32_t q = begin; q < stop; ++q) {
-                        if (!((xs - points[q]).squaredNorm() < reach2) || !keep(k, q)) continue;
-                        chunk.j.push_back(q);
-                        if (periodic_) chunk.shift.push_back(code);
-                    }
-                });
-            }
-        }
-    }
-
-    static std::uint8_t shift_code(const Vec<Dim>& shift) {
-        int code = 0;
-        for (int a = Dim - 1; a >= 0; --a) code = 3 * code + (shift[a] > 0.0 ? 2 : shift[a] < 0.0 ? 0 : 1);
-        return static_cast<std::uint8_t>(code);
-    }
-
-    std::uint64_t built_for_ = 0;  // the sort_id the list was built for (0: none)
-    bool periodic_ = false;
-    std::array<Vec<Dim>, shift_codes> shifts_{};
-    std::vector<Chunk> chunks_;
-    std::vector<std::uint32_t> first_;  // per point: where its candidates start in its chunk
 };
 
 }  // namespace sphlab

@@ -21,6 +21,7 @@
 #include "sphlab/equations/continuity.hpp"
 #include "sphlab/equations/momentum.hpp"
 #include "sphlab/equations/shifting.hpp"
+#include "sphlab/equations/sps.hpp"
 #include "sphlab/solver/features.hpp"
 #include "sphlab/solver/interaction.hpp"
 
@@ -38,6 +39,7 @@ template <int Dim>
 struct PairOrigin {
     Vec<Dim> velocity;
     Real density, inv_density, mass, p_over_rho2, volume;
+    SymTensor<Dim> sps_stress;  // tau*/rho^2 of the SPS closure (read with it only)
     bool fluid, force, diffuse;
 };
 
@@ -49,12 +51,15 @@ struct PairFields {
     const Real* mass;
     const Real* p_over_rho2;
     const std::uint8_t* kind;
+    const Real* sps_stress;  // SymTensor<Dim> per particle (SPS only)
 };
 
 template <int Dim, class Kernel, class F>
 struct HalfPairBatch {
     using P = PairReal;
     static constexpr int capacity = 64;
+    static constexpr bool sps = F::viscosity == ViscosityType::laminar_sps;
+    static constexpr int strain_components = sps ? Dim * (Dim + 1) / 2 : 1;  // SymTensor order
     int size = 0;
     // Filled by the scan.
     alignas(64) std::int32_t j[capacity];
@@ -66,6 +71,8 @@ struct HalfPairBatch {
     alignas(64) P diffusion_i[capacity], diffusion_j[capacity];  // Eq. 2.37
     alignas(64) P rate[capacity];                               // u.x / (r^2 + eta^2), for the time step
     alignas(64) P grad_c_i[Dim][capacity], grad_c_j[Dim][capacity], div_i[capacity], div_j[capacity];
+    // SPS: each end's share of its strain rate, V_j S_ij and V_i S_ij (strain_rate_term).
+    alignas(64) P strain_i[strain_components][capacity], strain_j[strain_components][capacity];
 
     // Adds the listed candidates c.j[q ..] of a point at x (half_pair_list.hpp, whose kinds are
     // already filtered) that lie within the support, in order, until the batch is full; returns
@@ -123,7 +130,7 @@ struct HalfPairBatch {
             const P u_dot_x = dot(u0, u1, u2, x0, x1, x2), u_dot_g = dot(u0, u1, u2, g0, g1, g2);
             const P inv_r2_eta2 = P(1) / (rr + eta2);
             [[maybe_unused]] P inv_rho_j = P(0);
-            if constexpr (F::density_diffusion || F::shifting) inv_rho_j = P(1) / rho_j;
+            if constexpr (F::density_diffusion || F::shifting || sps) inv_rho_j = P(1) / rho_j;
             // Eq. 2.17 from both ends: u_ji . grad_j W_ji = u_ij . grad_i W_ij.
             drho_i[k] = m_j * u_dot_g;
             drho_j[k] = m_i * u_dot_g;
@@ -142,11 +149,42 @@ struct HalfPairBatch {
             if constexpr (F::viscosity == ViscosityType::artificial)
                 s += artificial_viscosity_term(alpha_c_h, P(1), inv_rho_sum, u_dot_x, inv_r2_eta2);
             P f0 = s * g0, f1 = s * g1, f2 = s * g2;
-            if constexpr (F::viscosity == ViscosityType::laminar) {  // Eq. 2.46, symmetric likewise
+            if constexpr (F::viscosity == ViscosityType::laminar || sps) {  // Eq. 2.46, symmetric likewise
                 const P lam = laminar_viscosity_term(four_nu, P(1), inv_rho_sum, dot(x0, x1, x2, g0, g1, g2), inv_r2_eta2);
                 f0 += lam * u0;
                 f1 += lam * u1;
                 f2 += lam * u2;
+            }
+            if constexpr (sps) {  // Eq. 2.47's third sum, (tau_i/rho_i^2 + tau_j/rho_j^2) . grad_i W_ij: symmetric
+                const std::int32_t sj = strain_components * jj;
+                P t[strain_components];
+                for (int c = 0; c < strain_components; ++c) t[c] = P(o.sps_stress[c] + nb.sps_stress[sj + c]);
+                if constexpr (Dim == 2) {  // (xx, zz, xz)
+                    f0 += t[0] * g0 + t[2] * g1;
+                    f1 += t[2] * g0 + t[1] * g1;
+                } else {  // (xx, yy, zz, xy, xz, yz)
+                    f0 += t[0] * g0 + t[3] * g1 + t[4] * g2;
+                    f1 += t[3] * g0 + t[1] * g1 + t[5] * g2;
+                    f2 += t[4] * g0 + t[5] * g1 + t[2] * g2;
+                }
+                // The strain rate's share, -V sym(u_ij (x) grad_i W_ij), the same from both ends.
+                const P vol_j = m_j * inv_rho_j;
+                P st[strain_components];
+                st[0] = -(u0 * g0);
+                if constexpr (Dim == 2) {
+                    st[1] = -(u1 * g1);
+                    st[2] = -(P(0.5) * (u0 * g1 + u1 * g0));
+                } else {
+                    st[1] = -(u1 * g1);
+                    st[2] = -(u2 * g2);
+                    st[3] = -(P(0.5) * (u0 * g1 + u1 * g0));
+                    st[4] = -(P(0.5) * (u0 * g2 + u2 * g0));
+                    st[5] = -(P(0.5) * (u1 * g2 + u2 * g1));
+                }
+                for (int c = 0; c < strain_components; ++c) {
+                    strain_i[c][k] = vol_j * st[c];
+                    strain_j[c][k] = vol_i * st[c];
+                }
             }
             acc_i[0][k] = m_j * f0;
             acc_i[1][k] = m_j * f1;

@@ -145,7 +145,7 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
 
         Tensor<Dim> grad_u = Tensor<Dim>::Zero();
         // One neighbour l (its velocity passed in: mirror images have the normal component flipped).
-        auto pair = [&](std::uint32_t j, const Vec<Dim>& dx, Real r2, const Vec<Dim>& v_j) {
+        auto pair = [&](std::uint32_t j, const Vec<Dim>& dx, Real r2, const Vec<Dim>& v_j, [[maybe_unused]] bool image) {
             const bool fluid_j = is_fluid(kind[j]);
             // Walls and buffers see only fluid; inflow particles also see walls (Fig. 6.2), and
             // walls see outflow particles, the flow continuing into an outlet buffer (only walls
@@ -174,7 +174,8 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
             if constexpr (F::viscosity == ViscosityType::laminar || F::viscosity == ViscosityType::laminar_sps)
                 acc += laminar_viscosity_term(pc.four_nu, m_j, inv_rho_sum, dx.dot(grad_w), inv_r2_eta2) * u_ij;
             if constexpr (F::viscosity == ViscosityType::laminar_sps) {
-                acc += sps_term<Dim>(m_j, sps_i, sps_read[j], grad_w);
+                // (an image's stress is the neighbour's reflected, as its velocity)
+                acc += sps_term<Dim>(m_j, sps_i, image ? reflected<Dim>(sps_read[j], mirror_axis) : sps_read[j], grad_w);
                 if (fluid_i) grad_u += velocity_gradient_term<Dim>(m_j / rho[j], u_ij, grad_w);
             }
             if constexpr (F::shifting) {
@@ -186,17 +187,18 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
             }
         };
         cells.for_each_neighbour_of(static_cast<std::uint32_t>(i), pos,
-                                    [&](std::uint32_t j, const Vec<Dim>& dx, Real r2) { pair(j, dx, r2, vel[j]); });
+                                    [&](std::uint32_t j, const Vec<Dim>& dx, Real r2) { pair(j, dx, r2, vel[j], false); });
         if (mirror_axis >= 0 && std::abs(pos[i][mirror_axis] - prm.symmetry_position) < support) {
             // Image l' of l: x_l' = R x_l, u_l' = R u_l with R the reflection, so x_k - x_l' =
-            // R (R x_k - x_l): search around the reflected point and reflect the pair vector.
+            // R (R x_k - x_l): search around the reflected point and reflect the pair vector
+            // (and, with SPS, the image's stress: R tau_l R).
             Vec<Dim> x_image = pos[i];
             x_image[mirror_axis] = 2.0 * prm.symmetry_position - x_image[mirror_axis];
             cells.for_each_neighbour(x_image, pos, [&](std::uint32_t j, const Vec<Dim>& dx, Real r2) {
                 Vec<Dim> d = dx, v_j = vel[j];
                 d[mirror_axis] = -d[mirror_axis];
                 v_j[mirror_axis] = -v_j[mirror_axis];
-                pair(j, d, r2, v_j);
+                pair(j, d, r2, v_j, true);
             });
         }
 

@@ -8,8 +8,11 @@
 // with the gather loop.
 // Scope: fluid, fixed and moving walls and bodies, open-boundary buffers and walls at an outlet
 // (their one-sided rules, as the gather loop states them, applied to each end of a pair); no,
-// artificial or laminar viscosity; density diffusion; shifting. A scene with a symmetry plane
-// (mirror images of the neighbours) or the SPS closure runs the gather loop.
+// artificial, laminar or laminar + SPS viscosity (the strain rate summed from both ends of a
+// pair); density diffusion; shifting; a symmetry plane, whose pairs of a particle and a
+// neighbour's mirror image (mirror_pair_list.hpp) each particle sums for itself, as the gather
+// loop does: they lie within a support of the plane, a thin layer of the domain. A symmetry plane
+// in a scene with one-sided pairs (which the Python scene refuses) runs the gather loop.
 // SPHLAB_HALF_PAIRS=0 (benchmark variant, python -m sphlab.bench_levers) runs the gather loop always.
 #pragma once
 
@@ -20,6 +23,7 @@
 
 #include "sphlab/core/vector_isa.hpp"
 #include "sphlab/neighbours/half_pair_list.hpp"
+#include "sphlab/neighbours/mirror_pair_list.hpp"
 #include "sphlab/solver/half_pair_batch.hpp"
 #include "sphlab/solver/interaction.hpp"
 
@@ -36,11 +40,11 @@
 namespace sphlab {
 
 template <class F>
-inline constexpr bool half_pairs_support = SPHLAB_HALF_PAIRS && F::viscosity != ViscosityType::laminar_sps;
+inline constexpr bool half_pairs_support = SPHLAB_HALF_PAIRS;
 
 // Whether the scene needs the gather loop (see the scope above).
 template <int Dim>
-bool needs_gather_loop(const InteractionParams<Dim>& prm) { return prm.symmetry_axis >= 0; }
+bool needs_gather_loop(const InteractionParams<Dim>& prm, bool one_sided) { return prm.symmetry_axis >= 0 && one_sided; }
 
 // Whether some pair may be one-sided: open-boundary buffers (they change kind between sorts, so
 // the list keeps all their pairs) or walls at an outlet.
@@ -78,11 +82,11 @@ template <int Dim, class Kernel, class F>
 void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& cells,
                                      const InteractionParams<Dim>& prm) {
     static_assert(half_pairs_support<F>);
-    if (needs_gather_loop(prm)) {
+    const bool one_sided = has_one_sided_pairs(ps, prm);
+    if (needs_gather_loop(prm, one_sided)) {
         compute_interactions<Dim, Kernel, F>(ps, cells, prm);
         return;
     }
-    const bool one_sided = has_one_sided_pairs(ps, prm);
     const Kernel kernel(prm.h);
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps.size());
     const PairConstants pc = pair_constants(prm, kernel);
@@ -93,13 +97,17 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     const std::uint8_t* kind = ps.kind.data();
     const std::int32_t* body = ps.body_id.data();
     const Real* pressure = ps.pressure.data();
+    constexpr bool sps = F::viscosity == ViscosityType::laminar_sps;
     // The sums of each particle side by side (one or two cache lines where the pair loop adds
     // to a neighbour): acceleration, density rate, and with shifting the concentration gradient
-    // and position divergence. (The viscous rate's maximum is one number for all particles.)
-    constexpr int ACC = 0, DRHO = Dim, GRAD_C = Dim + 1, DIV = 2 * Dim + 1;
+    // and position divergence, with SPS the strain rate. (The viscous rate's maximum is one
+    // number for all particles.)
+    using Batch = HalfPairBatch<Dim, Kernel, F>;
+    constexpr int NS = Batch::strain_components;
+    constexpr int ACC = 0, DRHO = Dim, GRAD_C = Dim + 1, DIV = 2 * Dim + 1, STRAIN = F::shifting ? 2 * Dim + 2 : Dim + 1;
     // Each particle's sums padded to a multiple of 32 bytes, so that they never straddle two
     // cache lines (24 bytes in 2-D would). SPHLAB_PAD_SUMS=0 (benchmark variant) leaves them unpadded.
-    constexpr int used = F::shifting ? 2 * Dim + 2 : Dim + 1;
+    constexpr int used = STRAIN + (sps ? NS : 0);
     constexpr int W = SPHLAB_PAD_SUMS ? (used + 3) / 4 * 4 : used;
     // (thread_local: see compute_interactions.)
     static thread_local std::vector<Real> p_over_rho2, sums;
@@ -110,6 +118,24 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     this_threads_list.update(cells, pos,
                              [kind](std::uint32_t k, std::uint32_t q) { return !(is_wall(kind[k]) && is_wall(kind[q])); });
     const HalfPairList<Dim>& list = this_threads_list;  // the caller's, also in the parallel region
+    // The images across a symmetry plane: walls see only fluid images, as fluid particles.
+    const int mirror_axis = prm.symmetry_axis;
+    const Real plane = prm.symmetry_position;
+    static thread_local MirrorPairList<Dim> this_threads_mirror_list;
+    if (mirror_axis >= 0)
+        this_threads_mirror_list.update(cells, pos, mirror_axis, plane,
+                                        [kind](std::uint32_t k, std::uint32_t q) { return !(is_wall(kind[k]) && is_wall(kind[q])); });
+    const MirrorPairList<Dim>& mirror_list = this_threads_mirror_list;
+    // A pair of a particle's image and a real neighbour has the pair vector and the relative
+    // velocity of the particle and the neighbour's image, reflected; so has the hydrostatic part
+    // of the density diffusion (Eq. 2.37) if the plane's normal has a share of it: the image
+    // pairs read the reflected gradient.
+    InteractionParams<Dim> mirror_prm;
+    if (mirror_axis >= 0) {
+        mirror_prm = prm;
+        mirror_prm.wall_cuts.clear();  // (none: a scene with walls at an outlet has one-sided pairs)
+        mirror_prm.hydrostatic_density_gradient[mirror_axis] = -prm.hydrostatic_density_gradient[mirror_axis];
+    }
     p_over_rho2.resize(ps.size());
     sums.resize(ps.size() * W);
     if (!prm.wall_cuts.empty()) wall_cut.resize(ps.size());
@@ -119,16 +145,18 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     const ColourTiles<Dim>& tiles = cells.tiles();
 
     const Real support2 = cells.support_squared();
-    const PairFields<Dim> fields{vel->data(), rho, mass, pr2, kind};
+    const PairFields<Dim> fields{vel->data(), rho, mass, pr2, kind, sps ? ps.sps_stress.data()->data() : nullptr};
     // The pairs of the points of one tile: each point's listed candidates within the support are
     // collected into a batch, their terms evaluated together (half_pair_batch.hpp), then summed in
     // pair order: i's terms here, j's straight to j.
     const Real* points = pos.data()->data();
     // Only the batch's pair terms are compiled per instruction set (vector_isa.hpp): the rest of
     // the tile's work is scalar, compiled once.
-    using Batch = HalfPairBatch<Dim, Kernel, F>;
     auto evaluate = [&](auto /*isa_tag*/, Batch& batch, const PairOrigin<Dim>& o) {
         batch.evaluate(kernel, pc, prm, o, fields);
+    };
+    auto evaluate_images = [&](auto /*isa_tag*/, Batch& batch, const PairOrigin<Dim>& o) {
+        batch.evaluate(kernel, pc, mirror_prm, o, fields);
     };
     // Returns the tile's largest viscous rate.
     auto tile_pairs = [&](std::uint32_t tile) -> Real {
@@ -137,7 +165,8 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
         tiles.for_each_point(tile, [&](std::uint32_t i) {
             const bool fluid_i = is_fluid(kind[i]);
             const auto candidates = list.of(i);
-            if (!fluid_i && candidates.count == 0) return;  // a wall with no fluid in reach
+            if (!fluid_i && candidates.count == 0 && (mirror_axis < 0 || mirror_list.of(i).count == 0))
+                return;  // a wall with no fluid in reach
             const PairEnd end_i = PairEnd::of(kind[i], body[i], cut && cut[i], prm);
             PairOrigin<Dim> o;
             o.velocity = vel[i];
@@ -146,11 +175,13 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
             o.mass = mass[i];
             o.p_over_rho2 = pr2[i];
             o.volume = o.mass * o.inv_density;
+            if constexpr (sps) o.sps_stress = ps.sps_stress[i];
             o.fluid = fluid_i;
             o.force = end_i.force;
             o.diffuse = end_i.diffuse;
             Vec<Dim> acc_i = Vec<Dim>::Zero(), grad_c_i = Vec<Dim>::Zero();
             Real drho_i = 0.0, divergence_i = 0.0;
+            [[maybe_unused]] SymTensor<Dim> strain_i = SymTensor<Dim>::Zero();
             // A pair where one end may not see the other (open boundaries): each end takes what
             // its kind receives (PairEnd).
             auto add_one_sided = [&](int k) {
@@ -170,6 +201,9 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                             divergence_i -= batch.div_i[k];
                         }
                     }
+                    if constexpr (sps)
+                        if (fluid_i)
+                            for (int c = 0; c < NS; ++c) strain_i[c] += batch.strain_i[c][k];
                 }
                 if (end_j.sees(end_i)) {
                     if (end_j.continuity()) sum_j[DRHO] += batch.drho_j[k];
@@ -183,6 +217,9 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                             sum_j[DIV] -= batch.div_j[k];
                         }
                     }
+                    if constexpr (sps)
+                        if (end_j.fluid)
+                            for (int c = 0; c < NS; ++c) sum_j[STRAIN + c] += batch.strain_j[c][k];
                 }
             };
             auto flush = [&] {
@@ -219,6 +256,12 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                             sum_j[DIV] -= batch.div_j[k];
                         }
                     }
+                    if constexpr (sps) {
+                        if (fluid_i)
+                            for (int c = 0; c < NS; ++c) strain_i[c] += batch.strain_i[c][k];
+                        if (fluid_j)
+                            for (int c = 0; c < NS; ++c) sum_j[STRAIN + c] += batch.strain_j[c][k];
+                    }
                 }
                 batch.size = 0;
             };
@@ -227,6 +270,49 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                 if (q < candidates.count) flush();  // the batch filled up
             }
             flush();
+            if (mirror_axis >= 0) {
+                const auto images = mirror_list.of(i);
+                if (images.count > 0) {
+                    // The pairs of i's image (its velocity reflected) and the real neighbours; i
+                    // takes their terms reflected (x_i - R x_j = R (R x_i - x_j)), j nothing here:
+                    // j sums its own pair with i's image.
+                    PairOrigin<Dim> image_o = o;
+                    image_o.velocity[mirror_axis] = -o.velocity[mirror_axis];
+                    if constexpr (sps) image_o.sps_stress = reflected<Dim>(o.sps_stress, mirror_axis);
+                    const Vec<Dim> x_image = MirrorPairList<Dim>::image(pos[i], mirror_axis, plane);
+                    auto flush_images = [&] {
+                        run_vectorised(evaluate_images, batch, image_o);
+                        for (int k = 0; k < batch.size; ++k) {
+                            const bool fluid_j = is_fluid(kind[batch.j[k]]);
+                            drho_i += batch.drho_i[k];
+                            max_visc = std::max(max_visc, Real(batch.rate[k]));
+                            if constexpr (F::density_diffusion)
+                                if (o.diffuse && fluid_j) drho_i += batch.diffusion_i[k];
+                            if (o.force)
+                                for (int d = 0; d < Dim; ++d)
+                                    acc_i[d] += d == mirror_axis ? -batch.acc_i[d][k] : batch.acc_i[d][k];
+                            if constexpr (F::shifting) {
+                                if (fluid_i) {
+                                    for (int d = 0; d < Dim; ++d)
+                                        grad_c_i[d] += d == mirror_axis ? -batch.grad_c_i[d][k] : batch.grad_c_i[d][k];
+                                    divergence_i -= batch.div_i[k];
+                                }
+                            }
+                            if constexpr (sps)
+                                if (fluid_i)
+                                    for (int c = 0; c < NS; ++c)
+                                        strain_i[c] += flips_under_reflection<Dim>(c, mirror_axis) ? -batch.strain_i[c][k]
+                                                                                                 : batch.strain_i[c][k];
+                        }
+                        batch.size = 0;
+                    };
+                    for (std::uint32_t q = 0; q < images.count;) {
+                        q = batch.collect(points, images, q, x_image, support2, mirror_list);
+                        if (q < images.count) flush_images();
+                    }
+                    flush_images();
+                }
+            }
             Real* sum_i = sum + static_cast<std::size_t>(i) * W;
             for (int d = 0; d < Dim; ++d) sum_i[ACC + d] += acc_i[d];
             sum_i[DRHO] += drho_i;
@@ -234,6 +320,8 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                 for (int d = 0; d < Dim; ++d) sum_i[GRAD_C + d] += grad_c_i[d];
                 sum_i[DIV] += divergence_i;
             }
+            if constexpr (sps)
+                for (int c = 0; c < NS; ++c) sum_i[STRAIN + c] += strain_i[c];
         });
         return max_visc;
     };
@@ -267,9 +355,18 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                 ps.concentration_gradient[i] = g;
                 ps.position_divergence[i] = sum_i[DIV];
             }
+            if constexpr (sps) {
+                SymTensor<Dim> strain;
+                for (int c = 0; c < NS; ++c) strain[c] = sum_i[STRAIN + c];
+                ps.sps_stress_next[i] = is_fluid(kind[i]) ? sps_stress_of_strain<Dim>(strain, prm.sps_smagorinsky_dx2,
+                                                                                      prm.sps_blin_dx2, ps.density[i])
+                                                          : SymTensor<Dim>::Zero();
+            }
         }
     }
     ps.max_viscous_rate = max_visc;
+    // The stress from this pass's strain rate is read by the next pass (as the gather loop does).
+    if constexpr (sps) ps.sps_stress.swap(ps.sps_stress_next);
 }
 
 }  // namespace sphlab

@@ -1,0 +1,109 @@
+// Lists of candidate pairs kept from one sort to the next (Verlet lists over the cell list): after
+// a sort, a stencil of cells around every point is scanned once for the points within the support
+// plus the cells' skin. Until the next sort no point moves by half the skin (Grid::skin), so every
+// pair within the support is among those candidates, and a search then tests only them.
+// The candidates keep the cell scan's order, so a pass over them meets the neighbours in the
+// order the cell list's own search does. Standalone like the cell list; the stencils are
+// half_pair_list.hpp (each pair once) and mirror_pair_list.hpp (the images across a symmetry plane),
+// checked against brute force by tests/test_neighbour_skin.py after moves of up to half the skin.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "sphlab/neighbours/cell_list.hpp"
+
+namespace sphlab {
+
+template <int Dim>
+class CandidateList {
+public:
+    // Point k's candidates: j[0 .. count), with shift[c] (non-null where an axis is periodic) the
+    // code of the minimum-image shift to add to the point searched from (shift_vector).
+    struct Candidates {
+        const std::uint32_t* j;
+        const std::uint8_t* shift;
+        std::uint32_t count;
+    };
+
+    Candidates of(std::uint32_t k) const {
+        const Chunk& c = chunks_[k / chunk_points];
+        const std::uint32_t f = first_[k];
+        const bool last = (k + 1) % chunk_points == 0 || k + 1 == first_.size();  // of its chunk
+        const std::uint32_t end = last ? static_cast<std::uint32_t>(c.j.size()) : first_[k + 1];
+        return {c.j.data() + f, periodic_ ? c.shift.data() + f : nullptr, end - f};
+    }
+    const Vec<Dim>& shift_vector(std::uint8_t code) const { return shifts_[code]; }
+
+protected:
+    // Whether the list was built from the cells' current sort for these points.
+    bool current(const CellList<Dim>& cells, std::size_t n) const {
+        return built_for_ == cells.sort_id() && first_.size() == n;
+    }
+
+    // Rebuilds the list: stencil(k, visit) calls visit(x, begin, end, shift) for each range of
+    // stored points [begin, end) to scan for point k, with x the point searched from and shift
+    // the minimum-image shift to add to it; keep(k, j): whether the pair matters.
+    template <class Stencil, class Keep>
+    void build(const CellList<Dim>& cells, const std::vector<Vec<Dim>>& points, Stencil& stencil, Keep& keep) {
+        const Grid<Dim>& grid = cells.grid();
+        periodic_ = std::any_of(grid.periodic.begin(), grid.periodic.end(), [](bool p) { return p; });
+        for (int code = 0; code < shift_codes; ++code)
+            for (int a = 0, rest = code; a < Dim; ++a, rest /= 3) shifts_[code][a] = (rest % 3 - 1) * grid.extent[a];
+        // A pair within the support at a later step was within support + skin at the sort (each
+        // point moved less than half the skin); the relative 1e-9 covers the rounding of both.
+        const Real reach = grid.support + cells.skin();
+        const Real reach2 = std::isfinite(reach) ? reach * reach * (1.0 + 1e-9) : std::numeric_limits<Real>::infinity();
+        const std::uint32_t n = static_cast<std::uint32_t>(points.size());
+        first_.resize(n);
+        const std::ptrdiff_t chunks = (static_cast<std::ptrdiff_t>(n) + chunk_points - 1) / chunk_points;
+        chunks_.resize(static_cast<std::size_t>(chunks));
+#pragma omp parallel for schedule(dynamic, 1)
+        for (std::ptrdiff_t c = 0; c < chunks; ++c) {
+            Chunk& chunk = chunks_[static_cast<std::size_t>(c)];
+            chunk.j.clear();
+            chunk.shift.clear();
+            const std::uint32_t end = std::min<std::uint32_t>(n, static_cast<std::uint32_t>(c + 1) * chunk_points);
+            for (std::uint32_t k = static_cast<std::uint32_t>(c) * chunk_points; k < end; ++k) {
+                first_[k] = static_cast<std::uint32_t>(chunk.j.size());
+                stencil(k, [&](const Vec<Dim>& x, std::uint32_t begin, std::uint32_t stop, const Vec<Dim>& shift) {
+                    const Vec<Dim> xs = x + shift;
+                    const std::uint8_t code = shift_code(shift);
+                    for (std::uint32_t q = begin; q < stop; ++q) {
+                        if (!((xs - points[q]).squaredNorm() < reach2) || !keep(k, q)) continue;
+                        chunk.j.push_back(q);
+                        if (periodic_) chunk.shift.push_back(code);
+                    }
+                });
+            }
+        }
+        built_for_ = cells.sort_id();
+    }
+
+private:
+    static constexpr std::uint32_t chunk_points = 2048;  // points per chunk, built by one thread
+    static constexpr int shift_codes = Dim == 2 ? 9 : 27;  // 3 per axis: -extent, 0, +extent
+
+    struct Chunk {
+        std::vector<std::uint32_t> j;
+        std::vector<std::uint8_t> shift;
+    };
+
+    static std::uint8_t shift_code(const Vec<Dim>& shift) {
+        int code = 0;
+        for (int a = Dim - 1; a >= 0; --a) code = 3 * code + (shift[a] > 0.0 ? 2 : shift[a] < 0.0 ? 0 : 1);
+        return static_cast<std::uint8_t>(code);
+    }
+
+    std::uint64_t built_for_ = 0;  // the sort_id the list was built for (0: none)
+    bool periodic_ = false;
+    std::array<Vec<Dim>, shift_codes> shifts_{};
+    std::vector<Chunk> chunks_;
+    std::vector<std::uint32_t> first_;  // per point: where its candidates start in its chunk
+};
+
+}  // namespace sphlab
