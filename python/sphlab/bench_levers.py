@@ -57,8 +57,8 @@ class Variant:
 
 
 VARIANTS: dict[str, Variant] = {
-    "default": Variant("-", "release engine: -O3, portable x86-64, half-pair loop over coloured cells (gather "
-                            "loop for SPS; a symmetry plane's image pairs summed by each particle), each particle's neighbours collected "
+    "default": Variant("-", "release engine: -O3, portable x86-64, half-pair loop over coloured cells (a "
+                            "symmetry plane's image pairs summed by each particle), each particle's neighbours collected "
                             "into a batch whose pair terms are vectorised (SSE2, and AVX2 where the CPU has it, chosen "
                             "at run time), P/rho^2 pre-pass, particles "
                             "permuted into cell order when a particle may have moved half the cells' skin"),
@@ -74,9 +74,9 @@ VARIANTS: dict[str, Variant] = {
     "before_storage_trim": Variant("d", "the engine before the storage trim (commit 47a61c2): reference_position for "
                                         "every scene, both the step's start velocity/density and Verlet's previous "
                                         "ones, a scratch array per integer type", commit="47a61c2"),
-    "symmetry_plane_gather": Variant("i", "the engine before symmetry-plane scenes ran the half-pair loop (commit "
-                                          "ca64954): a symmetry plane sent the whole pass to the gather loop "
-                                          "(measure with --scene hull)", commit="ca64954"),
+    "symmetry_plane_gather": Variant("i", "the engine before symmetry-plane and SPS scenes ran the half-pair loop "
+                                          "(commit ca64954): a symmetry plane or the SPS closure sent the whole pass "
+                                          "to the gather loop (measure with --scene hull or hull_sps)", commit="ca64954"),
     "open_boundaries_gather": Variant("i", "the engine before open-boundary scenes ran the half-pair loop (commit "
                                            "7df4465): buffers and walls at outlets sent the whole pass to the gather "
                                            "loop", commit="7df4465"),

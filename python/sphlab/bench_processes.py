@@ -47,6 +47,7 @@ STUDY_SCENES = {
     "cylinder": ("cylinder", {}),                     # 2-D, a body in an open channel
     "cube": ("cube", {}),                             # 3-D, a body in an open channel
     "hull": ("hull", {}),                             # 3-D, a moving body, a symmetry plane
+    "hull_sps": ("hull", {"viscosity_model": "sps"}), # the same with laminar + SPS viscosity
 }
 
 

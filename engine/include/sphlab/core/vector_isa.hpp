@@ -74,8 +74,10 @@ template <class Fn, class... Args>
 }
 #endif
 
+// (noinline: a caller that is itself flattened would otherwise take a copy of f's body at every
+// call site, as it cannot take the AVX2 one; one call per loop costs nothing next to the loop.)
 template <class Fn, class... Args>
-[[gnu::flatten]] void run_baseline(Fn& f, Args&&... args) {
+[[gnu::flatten, gnu::noinline]] void run_baseline(Fn& f, Args&&... args) {
     f(VectorIsaTag<VectorIsa::baseline>{}, std::forward<Args>(args)...);
 }
 

@@ -152,12 +152,13 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     const Real* points = pos.data()->data();
     // Only the batch's pair terms are compiled per instruction set (vector_isa.hpp): the rest of
     // the tile's work is scalar, compiled once.
-    auto evaluate = [&](auto /*isa_tag*/, Batch& batch, const PairOrigin<Dim>& o) {
-        batch.evaluate(kernel, pc, prm, o, fields);
+    // (One function for the real pairs and the images: each lambda and argument list passed to
+    // run_vectorised is compiled again per instruction set, the batch's terms flattened into it.)
+    auto evaluate = [&](auto /*isa_tag*/, Batch& batch, const PairOrigin<Dim>& o, const InteractionParams<Dim>* p) {
+        batch.evaluate(kernel, pc, *p, o, fields);
     };
-    auto evaluate_images = [&](auto /*isa_tag*/, Batch& batch, const PairOrigin<Dim>& o) {
-        batch.evaluate(kernel, pc, mirror_prm, o, fields);
-    };
+    const InteractionParams<Dim>* const real_params = &prm;
+    const InteractionParams<Dim>* const image_params = &mirror_prm;
     // Returns the tile's largest viscous rate.
     auto tile_pairs = [&](std::uint32_t tile) -> Real {
         Batch batch;
@@ -223,7 +224,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                 }
             };
             auto flush = [&] {
-                run_vectorised(evaluate, batch, o);
+                run_vectorised(evaluate, batch, o, real_params);
                 if (one_sided) {
                     for (int k = 0; k < batch.size; ++k) add_one_sided(k);
                     batch.size = 0;
@@ -281,7 +282,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                     if constexpr (sps) image_o.sps_stress = reflected<Dim>(o.sps_stress, mirror_axis);
                     const Vec<Dim> x_image = MirrorPairList<Dim>::image(pos[i], mirror_axis, plane);
                     auto flush_images = [&] {
-                        run_vectorised(evaluate_images, batch, image_o);
+                        run_vectorised(evaluate, batch, image_o, image_params);
                         for (int k = 0; k < batch.size; ++k) {
                             const bool fluid_j = is_fluid(kind[batch.j[k]]);
                             drho_i += batch.drho_i[k];
