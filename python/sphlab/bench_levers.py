@@ -370,8 +370,8 @@ def markdown(report: dict[str, Any]) -> str:
     lines = ["# Engine levers, one by one (ratios from one run)", "",
              (f"Scene: {report.get('dim', 2)}-D dam break of `sphlab.bench`, N = {report['particles']}, h/dx = 1.3, "
               "Verlet, full physics unless stated; " if report.get("scene", "dambreak") == "dambreak" else
-              f"Scene: `{report['scene']}`, the smoke preset's scene of the study "
-              f"{STUDY_SCENES[report['scene']][0]} {STUDY_SCENES[report['scene']][1]}, N = {report['particles']} "
+              f"Scene: `{report['scene']}`, the {(STUDY_SCENES[report['scene']][2:] or ('smoke',))[0]} preset's scene "
+              f"of the study {STUDY_SCENES[report['scene']][0]} {STUDY_SCENES[report['scene']][1]}, N = {report['particles']} "
               "at the start; ") + (
                  f"{report['steps'] * report['repeats']} timed steps after {report['warmup']} warm-up steps, every "
                  f"variant's build in its own process and all advanced in turn {report.get('chunk_steps')} steps at "

@@ -39,8 +39,9 @@ def load_engine(extension: str) -> Any:
 
 
 # Study scenes a variant can be timed on besides the dam break (``spec["scene"]``): the smoke
-# preset's scene of the study, with these parameters. They exercise what the dam break does not:
-# open-boundary buffers and walls at outlets, shifting, bodies.
+# preset's scene of the study (or the preset a third entry names), with these parameters. They
+# exercise what the dam break does not: open-boundary buffers and walls at outlets, shifting,
+# bodies, symmetry planes, SPS.
 STUDY_SCENES = {
     "square_jet": ("jet", {"case": "square-flat"}),  # 3-D, ~5 000 particles, shifting
     "plane_jet": ("jet", {"case": "plane"}),         # 2-D
@@ -48,6 +49,7 @@ STUDY_SCENES = {
     "cube": ("cube", {}),                             # 3-D, a body in an open channel
     "hull": ("hull", {}),                             # 3-D, a moving body, a symmetry plane
     "hull_sps": ("hull", {"viscosity_model": "sps"}), # the same with laminar + SPS viscosity
+    "hull_quick": ("hull", {}, "quick"),              # the quick preset's hull (make study-hull), 38 484
 }
 
 
@@ -58,9 +60,9 @@ def timed_scene(spec: dict[str, Any]) -> Any:
 
     name = spec.get("scene", "dambreak")
     if name in STUDY_SCENES:
-        study_name, overrides = STUDY_SCENES[name]
+        study_name, overrides, *preset = STUDY_SCENES[name]  # the smoke preset unless a third entry names one
         mod = study.load(study_name)
-        scene = mod.build(study.parameters(mod, "smoke", overrides))
+        scene = mod.build(study.parameters(mod, preset[0] if preset else "smoke", overrides))
     elif name != "dambreak":
         raise ValueError(f"scene {name!r}: expected 'dambreak' or one of {sorted(STUDY_SCENES)}")
     elif spec.get("dim", 2) == 3:

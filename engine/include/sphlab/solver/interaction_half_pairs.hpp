@@ -114,17 +114,16 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     static thread_local std::vector<std::uint8_t> wall_cut;
     // The half stencil's candidates from the last sort, built by the first pass after each sort;
     // two walls never interact (a wall or body sees only fluid, and outflow particles).
+    auto not_two_walls = [kind](std::uint32_t k, std::uint32_t q) { return !(is_wall(kind[k]) && is_wall(kind[q])); };
     static thread_local HalfPairList<Dim> this_threads_list;
-    this_threads_list.update(cells, pos,
-                             [kind](std::uint32_t k, std::uint32_t q) { return !(is_wall(kind[k]) && is_wall(kind[q])); });
+    this_threads_list.update(cells, pos, not_two_walls);
     const HalfPairList<Dim>& list = this_threads_list;  // the caller's, also in the parallel region
-    // The images across a symmetry plane: walls see only fluid images, as fluid particles.
+    // The candidates of each particle's image across a symmetry plane, likewise (a wall does not
+    // see another wall's image either).
     const int mirror_axis = prm.symmetry_axis;
     const Real plane = prm.symmetry_position;
     static thread_local MirrorPairList<Dim> this_threads_mirror_list;
-    if (mirror_axis >= 0)
-        this_threads_mirror_list.update(cells, pos, mirror_axis, plane,
-                                        [kind](std::uint32_t k, std::uint32_t q) { return !(is_wall(kind[k]) && is_wall(kind[q])); });
+    if (mirror_axis >= 0) this_threads_mirror_list.update(cells, pos, mirror_axis, plane, not_two_walls);
     const MirrorPairList<Dim>& mirror_list = this_threads_mirror_list;
     // A pair of a particle's image and a real neighbour has the pair vector and the relative
     // velocity of the particle and the neighbour's image, reflected; so has the hydrostatic part
