@@ -87,12 +87,7 @@ struct HalfPairBatch {
             const Vec<Dim> xs = c.shift ? Vec<Dim>(x + list.shift_vector(c.shift[q])) : x_unshifted;
             const Vec<Dim> x_iq = xs - Eigen::Map<const Vec<Dim>>(points + Dim * static_cast<std::size_t>(jj));
             const Real rr = x_iq.squaredNorm();
-            // Written whether in the support or not, then kept by the count: no branch to mispredict
-            // on the one in six candidates beyond the support.
-            j[size] = static_cast<std::int32_t>(jj);
-            for (int d = 0; d < Dim; ++d) dx[d][size] = P(x_iq[d]);
-            r2[size] = P(rr);
-            size += rr < support2 ? 1 : 0;
+            if (rr < support2) add(jj, x_iq, rr);
         }
         return q;
     }
@@ -225,6 +220,13 @@ struct HalfPairBatch {
     }
 
 private:
+    void add(std::uint32_t index, const Vec<Dim>& x_iq, Real r_squared) {
+        j[size] = static_cast<std::int32_t>(index);
+        for (int d = 0; d < Dim; ++d) dx[d][size] = P(x_iq[d]);
+        r2[size] = P(r_squared);
+        ++size;
+    }
+
     // a . b summed in the order of Eigen's dot product on Vec<Dim> (the third terms only in 3-D).
     static P dot(P a0, P a1, P a2, P b0, P b1, P b2) {
         P s = a0 * b0 + a1 * b1;
