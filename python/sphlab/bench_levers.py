@@ -139,6 +139,9 @@ VARIANTS: dict[str, Variant] = {
     "float_pair_terms": Variant("e", "the batch's pair terms in single precision (8 pairs per AVX2 register): "
                                      "x_ij, u_ij, rho_i - rho_j formed in double, then rounded; positions, the "
                                      "state and the sums stay double", "-DSPHLAB_PAIR_FLOAT=1"),
+    "branchless_collect": Variant("g", "the batch's scan without a branch (commit 212f6e1, reverted): each candidate "
+                                       "written to the batch whether in the support or not, and kept by the count",
+                                  commit="212f6e1"),
     "inviscid": Variant("f", "scene without artificial viscosity and density diffusion (their compile-time "
                              "specialisation; default build)", inviscid=True),
 }
