@@ -29,7 +29,7 @@ from sphlab.scene import (ArtificialViscosity, Domain, Fluid, LaminarViscosity, 
                           SoundSpeed)
 
 DX = 0.01
-END = 0.02  # s; run() advances in end/200 chunks, so 200 steps of 1e-4 s (the CFL step is ~1.3e-4 s)
+END = 0.04  # s: about 160 steps of the CFL limit (2.5e-4 s)
 MOMENTUM_TOL = 1e-12
 H_OVER_DX = 1.3  # pinned (not the Scene default): the box and cell sizes below are chosen for it
 # The runs are serial: with 2 threads on 2 cores a competing process (a compiler, another test run)

@@ -4,6 +4,8 @@ fixed neighbour order; the half-pair loop runs the cells colour by colour, the c
 writing to disjoint particles, so each particle receives its terms in the same order on any number
 of threads; all reductions are exact (min/max) or serial."""
 
+import copy
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -36,11 +38,23 @@ def _tank_with_body():
     return scene
 
 
-@pytest.mark.parametrize("make", [lambda: taylor_green(30, end_time=0.05), _tank_with_body],
-                         ids=["taylor_green_shifting_laminar", "tank_with_body"])
+def _hull_sps_short():
+    from sphlab.studies import hull
+
+    scene = hull.build({**hull.PRESETS["smoke"], "viscosity_model": "sps"})
+    scene.end_time = 0.06
+    scene.output.snapshot_times = [0.06]
+    scene.output.diagnostics_interval = 0.01  # (end_time / 200 would cut the steps short to land on each)
+    return scene
+
+
+@pytest.mark.parametrize("make", [lambda: taylor_green(30, end_time=0.05), _tank_with_body, _hull_sps_short],
+                         ids=["taylor_green_shifting_laminar", "tank_with_body", "hull_symmetry_plane_sps"])
 def test_half_pair_features_are_bitwise_across_threads(make):
-    """Shifting and laminar viscosity (Taylor-Green), a body's force (tank): 1 and 2 threads agree bitwise."""
-    one, two = (run(make(), threads=t, progress=False).drop_attrs() for t in (1, 2))
+    """Shifting and laminar viscosity (Taylor-Green), a body's force (tank), a symmetry plane's
+    image pairs with SPS and a moving body (the hull's smoke scene): 1 and 2 threads agree bitwise."""
+    scene = make()
+    one, two = (run(copy.deepcopy(scene), threads=t, progress=False).drop_attrs() for t in (1, 2))
     for name, var in one.data_vars.items():
         assert np.array_equal(var.values, two[name].values, equal_nan=True), name
 

@@ -111,3 +111,25 @@ def test_storage_holds_only_what_the_scene_needs():
         assert "reference_position" not in fields[integrator]
     assert {"velocity_previous", "density_previous"} <= set(fields["verlet"])
     assert not {"velocity_previous", "density_previous"} & set(fields["symplectic"])
+
+
+def test_advance_may_run_past_its_target_up_to_stop_at():
+    """advance(t, stop_at=T): the last step is not cut short to land on t, only on T; so the
+    chunks run() advances in (its progress points) change no step: it takes exactly the steps of
+    one advance to the end time, landing on the snapshot times and the end."""
+    from sphlab.run import run
+
+    scene = hydrostatic_tank(dx=0.02, end_time=0.05)
+    one = build_simulation(scene, 1).simulation
+    one.advance(scene.end_time)
+    sim = build_simulation(scene, 1).simulation
+    sim.advance(0.2 * one.last_dt, stop_at=scene.end_time)
+    assert sim.step == 1 and sim.time > 0.2 * one.last_dt  # one full step, past the target
+    while sim.time < scene.end_time:
+        sim.advance(sim.time + 1e-6, stop_at=scene.end_time)
+    assert sim.time == pytest.approx(scene.end_time, rel=1e-12) and sim.step == one.step
+    chunked = run(scene, threads=1, progress=False)
+    assert chunked.attrs["steps"] == one.step
+    assert float(chunked.time.values[-1]) == pytest.approx(scene.end_time, rel=1e-12)
+    with pytest.raises(ValueError, match="stop_at"):
+        sim.advance(sim.time + 1.0, stop_at=sim.time + 0.5)

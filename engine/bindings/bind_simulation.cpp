@@ -1,5 +1,7 @@
 // The Simulation class: construction from arrays, coarse advance() without the GIL, zero-copy
 // field views, and the buffers of samples taken inside the engine.
+#include <optional>
+
 #include "common.hpp"
 #include "sphlab/solver/simulation.hpp"
 
@@ -39,8 +41,11 @@ void bind_simulation_dim(py::module_& m, const std::string& suffix) {
     py::class_<S>(m, ("Simulation" + suffix).c_str(), "A running WCSPH simulation.")
         .def(py::init(&make_simulation<Dim>), py::arg("config"), py::arg("position"), py::arg("velocity"),
              py::arg("density"), py::arg("mass"), py::arg("kind"), py::arg("body_id"), py::arg("bodies"))
-        .def("advance", &S::advance, py::arg("t_end"), py::call_guard<py::gil_scoped_release>(),
-             "Advance to time t_end (seconds); raises sphlab.errors.BlowUpError if the state becomes unphysical.")
+        .def("advance", [](S& s, Real t_end, std::optional<Real> stop_at) { s.advance(t_end, stop_at.value_or(t_end)); },
+             py::arg("t_end"), py::arg("stop_at") = py::none(), py::call_guard<py::gil_scoped_release>(),
+             "Advance to time t_end (seconds); raises sphlab.errors.BlowUpError if the state becomes unphysical. "
+             "stop_at (>= t_end, default t_end): the last step may run past t_end, up to stop_at (landed on "
+             "exactly), instead of being cut short to land on t_end.")
         .def_property_readonly("time", &S::time)
         .def_property_readonly("step", &S::step_count)
         .def_property_readonly("sort_count", &S::sort_count, "sorts by cell since construction (mid-step ones included)")

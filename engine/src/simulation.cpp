@@ -249,8 +249,9 @@ void Simulation<Dim>::set_diagnostics_interval(Real interval) {
 }
 
 template <int Dim>
-void Simulation<Dim>::advance(Real t_end) {
+void Simulation<Dim>::advance(Real t_end, Real stop_at) {
     require(std::isfinite(t_end) && t_end >= time_, "t_end", "must be finite and not before the current time");
+    require(std::isfinite(stop_at) && stop_at >= t_end, "stop_at", "must be finite and not before t_end");
     if (config_.threads > 0) omp_set_num_threads(config_.threads);
     // Scenes that sort only when due start every call from a fresh sort, so a run resumed here
     // (restore_clock sorts) takes the path an uninterrupted one does, and positions set from
@@ -278,7 +279,7 @@ void Simulation<Dim>::advance(Real t_end) {
                 << " s): particles are colliding or accelerating without bound";
             throw BlowUp(time_, step_ + 1, k >= 0 ? ps_.id[k] : -1, why.str());
         }
-        dt = std::min(dt, t_end - time_);
+        dt = std::min(dt, stop_at - time_);  // cut short only to land on stop_at
         const double t0 = omp_get_wtime();
         // The symplectic corrector sorts and interacts again: those passes count in their own
         // phases, not twice (integration is the step's time less theirs).

@@ -213,8 +213,9 @@ def run(scene: Scene, threads: int | None = None, progress: bool = True, checkpo
         checkpoint_meta: dict | None = None) -> xr.Dataset:
     """Run ``scene`` to its end time and return the results Dataset.
 
-    The engine advances in chunks ending on a fixed grid of times (end_time / 200 apart, plus the
-    snapshot times), so checkpointing never changes the trajectory. With ``checkpoint_every``
+    The engine advances in chunks ending at the first step past each time of a fixed grid
+    (end_time / 200 apart); only the snapshot times and the end time are landed on exactly, so
+    neither the progress bar nor checkpointing cuts a step short or changes the trajectory. With ``checkpoint_every``
     (simulated seconds) the full state is written atomically to ``checkpoint_path`` at the first
     chunk end past each interval; ``resume_from`` continues from such a file, bitwise-identically
     for the same thread count.
@@ -234,7 +235,8 @@ def run(scene: Scene, threads: int | None = None, progress: bool = True, checkpo
         ckpt.restore(sim, state)
         rec.load_state(state.recorded)
         wall_before = float(state.meta.get("wall_time_s", 0.0))
-    grid = {end * k / 200 for k in range(1, 201)} | {float(t) for t in scene.output.snapshot_times}
+    landings = sorted({float(t) for t in scene.output.snapshot_times} | {end})  # times hit exactly
+    grid = {end * k / 200 for k in range(1, 201)} | set(landings)
     targets = sorted(t for t in grid if t > sim.time * (1 + 1e-12) or (t == 0.0 and sim.time == 0.0))
     next_checkpoint = (sim.time + checkpoint_every) if checkpoint_every else float("inf")
     start = wallclock.perf_counter() - wall_before
@@ -243,7 +245,7 @@ def run(scene: Scene, threads: int | None = None, progress: bool = True, checkpo
     try:
         for target in targets:
             if sim.time < target * (1 - 1e-12):
-                sim.advance(target)
+                sim.advance(target, stop_at=next(t for t in landings if t >= target))
                 rec.collect()
                 elapsed = wallclock.perf_counter() - start
                 bar.set_postfix_str(f"{sim.step / max(elapsed, 1e-9):.0f} steps/s, dt={sim.last_dt:.2e} s",

@@ -64,8 +64,11 @@ class Simulation {
 public:
     Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> particles, std::vector<Body<Dim>> bodies);
 
-    // Advances until time t_end (the last step is shortened to land on it); throws BlowUp.
-    void advance(Real t_end);
+    // Advances until time t_end; throws BlowUp. The last step is cut short to land on t_end, or
+    // with stop_at (>= t_end) it may run past t_end, cut short only to land on stop_at: a caller
+    // that looks at the run every so often (progress, checkpoints) then changes no step.
+    void advance(Real t_end, Real stop_at);
+    void advance(Real t_end) { advance(t_end, t_end); }
 
     Real time() const { return time_; }
     std::int64_t step_count() const { return step_; }
