@@ -44,7 +44,6 @@ def _hull_sps_short():
     scene = hull.build({**hull.PRESETS["smoke"], "viscosity_model": "sps"})
     scene.end_time = 0.06
     scene.output.snapshot_times = [0.06]
-    scene.output.diagnostics_interval = 0.01  # (end_time / 200 would cut the steps short to land on each)
     return scene
 
 

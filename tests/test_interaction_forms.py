@@ -21,7 +21,7 @@ from sphlab import geometry
 from sphlab.bench import dambreak_3d_scene, still_water_scene
 from sphlab.bench_processes import timed_scene
 from sphlab.engine import build_simulation
-from sphlab.scene import ArtificialViscosity, Body, LaminarViscosity, Physics, SPSViscosity
+from sphlab.scene import ArtificialViscosity, Body, LaminarViscosity, Physics, Shifting, SPSViscosity
 from sphlab.scenes import hydrostatic_tank, open_channel, taylor_green
 from sphlab.studies import dambreak, hull
 from test_symmetry_plane import collapse_2d, collapse_3d
@@ -50,6 +50,18 @@ def _collapse_3d_artificial():
     return scene
 
 
+def _sps_shifting_collapse_2d():
+    scene = collapse_2d(True)
+    scene.physics = dataclasses.replace(scene.physics, viscosity=SPSViscosity(1e-4), shifting=Shifting())
+    return scene
+
+
+def _sps_open_channel():
+    scene = open_channel(dx=0.02, end_time=0.05, walls=True, outlet_mode="extrapolate")
+    scene.physics = dataclasses.replace(scene.physics, viscosity=SPSViscosity(1e-4))
+    return scene
+
+
 def _sps_taylor_green():
     scene = taylor_green(20, end_time=0.05)
     scene.physics = Physics(**{**scene.physics.__dict__, "viscosity": SPSViscosity(0.01, 0.12, 0.0066)})
@@ -66,6 +78,7 @@ OPEN_SCENES = {
     "square_jet_3d": (lambda: timed_scene({"scene": "square_jet"}), 0.1),
     "cylinder_body_shifting": (lambda: timed_scene({"scene": "cylinder"}), 0.05),
     "cube_3d_body_shifting": (lambda: timed_scene({"scene": "cube"}), 0.03),
+    "open_channel_walls_sps": (_sps_open_channel, 1.0),
 }
 
 HALF_PAIR_SCENES = {
@@ -83,6 +96,7 @@ HALF_PAIR_SCENES = {
     "hull_smoke_symmetry_plane": (lambda: hull.build(dict(hull.PRESETS["smoke"])), 0.1),
     "sps_taylor_green": (_sps_taylor_green, 0.02),
     "sps_collapse_3d_symmetry_plane_body": (lambda: collapse_3d(True), 0.03),
+    "sps_shifting_collapse_2d_symmetry_plane": (_sps_shifting_collapse_2d, 0.05),
     "sps_hull_smoke_symmetry_plane": (lambda: hull.build({**hull.PRESETS["smoke"], "viscosity_model": "sps"}), 0.1),
 }
 

@@ -68,9 +68,9 @@ def test_stress_converges_to_closed_form_in_sinusoidal_shear(dim, coarse, fine, 
 
 
 def test_zero_coefficients_reproduce_the_laminar_loop_to_round_off():
-    """SPS runs the gather loop, laminar viscosity the half-pair loop (interaction_half_pairs.hpp):
-    with zero closure coefficients the two give the same run up to summation order (measured after
-    200 steps: 8.9e-15 dx in position, 2.3e-15 U in velocity)."""
+    """With zero closure coefficients the SPS build of the loop (its strain-rate sums, the stress
+    read back the next pass) gives the laminar run up to summation order (measured after 200
+    steps, when SPS still ran the gather loop: 8.9e-15 dx in position, 2.3e-15 U in velocity)."""
     nu = 0.01
     laminar = run(taylor_green(20, end_time=0.05, reynolds=1 / nu), progress=False, threads=1)
     scene = taylor_green(20, end_time=0.05, reynolds=1 / nu)

@@ -45,13 +45,6 @@ inline Tensor<Dim> velocity_gradient_term(Real volume_l, const Vec<Dim>& u_kl, c
     return -volume_l * u_kl * grad_w.transpose();
 }
 
-// The pair's contribution to the strain rate S = (G + G^T) / 2 at k, the symmetric part of
-// velocity_gradient_term (all the closure reads of G), in SymTensor order.
-template <int Dim>
-inline SymTensor<Dim> strain_rate_term(Real volume_l, const Vec<Dim>& u_kl, const Vec<Dim>& grad_w) {
-    return symmetric_part<Dim>(velocity_gradient_term<Dim>(volume_l, u_kl, grad_w));
-}
-
 // Whether component c (SymTensor order) of a symmetric tensor changes sign under the reflection
 // of `axis`, R t R: the off-diagonal components with exactly one index on that axis.
 template <int Dim>

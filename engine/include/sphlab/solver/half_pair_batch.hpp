@@ -39,7 +39,7 @@ template <int Dim>
 struct PairOrigin {
     Vec<Dim> velocity;
     Real density, inv_density, mass, p_over_rho2, volume;
-    SymTensor<Dim> sps_stress;  // tau*/rho^2 of the SPS closure (read with it only)
+    SymTensor<Dim> sps_stress = SymTensor<Dim>::Zero();  // tau*/rho^2 of the SPS closure (read with it only)
     bool fluid, force, diffuse;
 };
 
@@ -71,7 +71,8 @@ struct HalfPairBatch {
     alignas(64) P diffusion_i[capacity], diffusion_j[capacity];  // Eq. 2.37
     alignas(64) P rate[capacity];                               // u.x / (r^2 + eta^2), for the time step
     alignas(64) P grad_c_i[Dim][capacity], grad_c_j[Dim][capacity], div_i[capacity], div_j[capacity];
-    // SPS: each end's share of its strain rate, V_j S_ij and V_i S_ij (strain_rate_term).
+    // SPS: each end's share of its strain rate S = (G + G^T) / 2, the symmetric part of
+    // velocity_gradient_term (sps.hpp; all the closure reads of G): V_j s_ij and V_i s_ij.
     alignas(64) P strain_i[strain_components][capacity], strain_j[strain_components][capacity];
 
     // Adds the listed candidates c.j[q ..] of a point at x (half_pair_list.hpp, whose kinds are

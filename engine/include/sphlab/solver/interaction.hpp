@@ -2,8 +2,9 @@
 // neighbours (every pair evaluated from both ends, no write conflicts), fusing every pairwise term
 // the scene needs; terms a scene does not use are removed at compile time. It states the
 // one-sided rules of open-boundary buffers and walls at outlets (which the half-pair form applies
-// to each end of a pair), and runs the scenes with a symmetry plane (mirror images) or the SPS
-// closure; other scenes run its half-pair form (interaction_half_pairs.hpp), the same equations.
+// to each end of a pair). Scenes run its half-pair form (interaction_half_pairs.hpp), the same
+// equations; this form is the reference the tests compare it with, and runs a symmetry plane in a
+// scene with one-sided pairs.
 #pragma once
 
 #include <algorithm>
