@@ -12,33 +12,47 @@ namespace {
 
 using PointArray = py::array_t<Real, py::array::c_style | py::array::forcecast>;
 
-// moved: the points' positions at search time (default: as sorted), for cells with a skin.
+// The points sorted into cells (of support + skin) as a search expects them stored: where they
+// were at the sort (at_sort) and where they are searched (sorted: `moved`, default the same), with
+// the original index of each. moved: the positions at search time, for cells with a skin.
+template <int Dim>
+struct SortedPoints {
+    CellList<Dim> cells;
+    std::vector<Vec<Dim>> at_sort, sorted;
+    std::vector<std::uint32_t> original;
+
+    SortedPoints(const PointArray& points, const Vec<Dim>& lower, const Vec<Dim>& upper,
+                 const std::array<bool, Dim>& periodic, Real support, Real skin, const std::optional<PointArray>& moved) {
+        std::vector<Vec<Dim>> pts = to_points<Dim>(points, "points");
+        std::vector<Vec<Dim>> now = moved ? to_points<Dim>(*moved, "moved") : pts;
+        if (now.size() != pts.size()) throw std::invalid_argument("moved: must have as many points as points");
+        cells.configure(Grid<Dim>::make(lower, upper, periodic, support, skin));
+        std::vector<std::uint32_t> order;
+        cells.sort(pts, order);
+        at_sort.resize(pts.size());
+        sorted.resize(pts.size());
+        original.resize(pts.size());
+        for (std::size_t k = 0; k < pts.size(); ++k) {
+            original[k] = CellList<Dim>::needs_permute ? order[k] : static_cast<std::uint32_t>(k);
+            at_sort[k] = pts[original[k]];
+            sorted[k] = now[original[k]];
+        }
+    }
+};
+
 template <int Dim>
 py::tuple pairs(const PointArray& points, const Vec<Dim>& lower, const Vec<Dim>& upper,
                 const std::array<bool, Dim>& periodic, Real support, bool half, Real skin,
                 const std::optional<PointArray>& moved, bool from_stored_cell, bool listed) {
-    std::vector<Vec<Dim>> pts = to_points<Dim>(points, "points");
-    std::vector<Vec<Dim>> now = moved ? to_points<Dim>(*moved, "moved") : pts;
-    if (now.size() != pts.size()) throw std::invalid_argument("moved: must have as many points as points");
-    CellList<Dim> cells;
-    cells.configure(Grid<Dim>::make(lower, upper, periodic, support, skin));
-    std::vector<std::uint32_t> order;
-    cells.sort(pts, order);
-    // The points as the cell list expects them stored, and the original index of each.
-    std::vector<Vec<Dim>> sorted(pts.size());
-    std::vector<std::uint32_t> original(pts.size());
-    for (std::size_t k = 0; k < pts.size(); ++k) {
-        original[k] = CellList<Dim>::needs_permute ? order[k] : static_cast<std::uint32_t>(k);
-        sorted[k] = now[original[k]];
-    }
+    const SortedPoints<Dim> sp(points, lower, upper, periodic, support, skin, moved);
+    const CellList<Dim>& cells = sp.cells;
+    const std::vector<Vec<Dim>>& sorted = sp.sorted;
+    const std::vector<std::uint32_t>& original = sp.original;
     std::vector<std::int64_t> first, second;
 #if !SPHLAB_CELL_INDEX_ONLY
     HalfPairList<Dim> list;
-    if (listed) {  // built where the points were sorted, searched where they are now
-        std::vector<Vec<Dim>> at_sort(pts.size());
-        for (std::size_t k = 0; k < pts.size(); ++k) at_sort[k] = pts[original[k]];
-        list.update(cells, at_sort, [](std::uint32_t, std::uint32_t) { return true; });
-    }
+    // built where the points were sorted, searched where they are now
+    if (listed) list.update(cells, sp.at_sort, [](std::uint32_t, std::uint32_t) { return true; });
 #else
     if (listed) throw std::invalid_argument("listed: the half-pair list needs the points stored in cell order");
 #endif
@@ -89,30 +103,19 @@ py::tuple mirror_pairs(const PointArray& points, const Vec<Dim>& lower, const Ve
     if (axis < 0 || axis >= Dim) throw std::invalid_argument("axis: must be an axis index, 0 to " + std::to_string(Dim - 1));
     if (side != -1 && side != 1) throw std::invalid_argument("side: must be -1 (lower face) or +1 (upper face)");
     if (periodic[axis]) throw std::invalid_argument("periodic: the symmetry plane's axis cannot be periodic");
-    std::vector<Vec<Dim>> pts = to_points<Dim>(points, "points");
-    std::vector<Vec<Dim>> now = moved ? to_points<Dim>(*moved, "moved") : pts;
-    if (now.size() != pts.size()) throw std::invalid_argument("moved: must have as many points as points");
-    CellList<Dim> cells;
-    cells.configure(Grid<Dim>::make(lower, upper, periodic, support, skin));
-    std::vector<std::uint32_t> order;
-    cells.sort(pts, order);
-    std::vector<Vec<Dim>> at_sort(pts.size()), sorted(pts.size());
-    for (std::size_t k = 0; k < pts.size(); ++k) {
-        at_sort[k] = pts[order[k]];
-        sorted[k] = now[order[k]];
-    }
+    const SortedPoints<Dim> sp(points, lower, upper, periodic, support, skin, moved);
     const Real plane = side < 0 ? lower[axis] : upper[axis];
     MirrorPairList<Dim> list;
-    list.update(cells, at_sort, axis, plane, [](std::uint32_t, std::uint32_t) { return true; });
+    list.update(sp.cells, sp.at_sort, axis, plane, [](std::uint32_t, std::uint32_t) { return true; });
     std::vector<std::int64_t> first, second;
-    for (std::size_t k = 0; k < sorted.size(); ++k) {
+    for (std::size_t k = 0; k < sp.sorted.size(); ++k) {
         const auto c = list.of(static_cast<std::uint32_t>(k));
-        const Vec<Dim> x = MirrorPairList<Dim>::image(sorted[k], axis, plane);
+        const Vec<Dim> x = MirrorPairList<Dim>::image(sp.sorted[k], axis, plane);
         for (std::uint32_t q = 0; q < c.count; ++q) {
             const Vec<Dim> shift = c.shift ? list.shift_vector(c.shift[q]) : Vec<Dim>::Zero();
-            if ((x + shift - sorted[c.j[q]]).squaredNorm() >= support * support) continue;
-            first.push_back(order[k]);
-            second.push_back(order[c.j[q]]);
+            if ((x + shift - sp.sorted[c.j[q]]).squaredNorm() >= support * support) continue;
+            first.push_back(sp.original[k]);
+            second.push_back(sp.original[c.j[q]]);
         }
     }
     return py::make_tuple(copy_reshaped(first, {static_cast<py::ssize_t>(first.size())}),
