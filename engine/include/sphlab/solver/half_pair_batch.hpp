@@ -60,9 +60,13 @@ struct HalfPairBatch {
     static constexpr int capacity = 64;
     static constexpr bool sps = F::viscosity == ViscosityType::laminar_sps;
     static constexpr int strain_components = sps ? Dim * (Dim + 1) / 2 : 1;  // SymTensor order
+    // The neighbour index as wide as the pair terms' type: GCC sizes the vector loop by its
+    // narrowest type, and 32-bit indices made it run 8 double pairs per iteration (two AVX2
+    // registers each), leaving the last 4 of a batch to a half-width remainder loop.
+    using Index = std::conditional_t<sizeof(P) == 8, std::int64_t, std::int32_t>;
     int size = 0;
     // Filled by the scan.
-    alignas(64) std::int32_t j[capacity];
+    alignas(64) Index j[capacity];
     alignas(64) P dx[Dim][capacity];
     alignas(64) P r2[capacity];
     // Filled by evaluate(), per pair: the terms i receives and those j receives.
@@ -118,12 +122,12 @@ struct HalfPairBatch {
         // would go through memory and keep GCC from vectorising it.)
 #pragma omp simd
         for (int k = 0; k < n; ++k) {
-            const std::int32_t jj = j[k];
+            const Index jj = j[k];
             const P rr = r2[k];
             const P gf = kernel.gradient_factor(std::sqrt(rr));
             const P x0 = dx[0][k], x1 = dx[1][k], x2 = Dim == 3 ? dx[z][k] : P(0);
             const P g0 = x0 * gf, g1 = x1 * gf, g2 = x2 * gf;  // grad_i W_ij = -grad_j W_ji
-            const std::int32_t vj = Dim * jj;
+            const Index vj = Dim * jj;
             const P u0 = P(o.velocity[0] - nb.velocity[vj]), u1 = P(o.velocity[1] - nb.velocity[vj + 1]),
                     u2 = Dim == 3 ? P(o.velocity[z] - nb.velocity[vj + z]) : P(0);
             const Real rho_j_state = nb.density[jj];
@@ -157,7 +161,7 @@ struct HalfPairBatch {
                 f2 += lam * u2;
             }
             if constexpr (sps) {  // Eq. 2.47's third sum, (tau_i/rho_i^2 + tau_j/rho_j^2) . grad_i W_ij: symmetric
-                const std::int32_t sj = strain_components * jj;
+                const Index sj = strain_components * jj;
                 P t[strain_components];
                 for (int c = 0; c < strain_components; ++c) t[c] = P(o.sps_stress[c] + nb.sps_stress[sj + c]);
                 if constexpr (Dim == 2) {  // (xx, zz, xz)
@@ -213,16 +217,18 @@ struct HalfPairBatch {
         }
     }
 
-    // size rounded up to a multiple of the pairs one AVX2 register holds.
+    // The pairs one AVX2 register holds.
+    static constexpr int lanes = 32 / static_cast<int>(sizeof(P));
+
+    // size rounded up to a multiple of lanes.
     int padded_size() const {
-        constexpr int lanes = 32 / static_cast<int>(sizeof(P));
         static_assert(capacity % lanes == 0);
         return (size + lanes - 1) / lanes * lanes;
     }
 
 private:
     void add(std::uint32_t index, const Vec<Dim>& x_iq, Real r_squared) {
-        j[size] = static_cast<std::int32_t>(index);
+        j[size] = static_cast<Index>(index);
         for (int d = 0; d < Dim; ++d) dx[d][size] = P(x_iq[d]);
         r2[size] = P(r_squared);
         ++size;
