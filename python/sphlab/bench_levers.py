@@ -100,11 +100,11 @@ VARIANTS: dict[str, Variant] = {
                                 "of the default's half pairs (each pair once, its terms added to both particles, "
                                 "cells run colour by colour)", "-DSPHLAB_HALF_PAIRS=0"),
     "tile_edge_8": Variant("i", "half-pair tiles of 8 cells per axis (default 4 in 2-D, 2 in 3-D): fewer colour "
-                                "sweeps over shared halo cells, fewer tiles to balance", "-DSPHLAB_TILE_EDGE=8"),
+                                "sweeps over shared halo cells, fewer tiles to balance", "-DSPHLAB_TILE_EDGE=8 -DSPHLAB_TILE_EDGE_X=8"),
     "tile_edge_2": Variant("i", "half-pair tiles of 2 cells per axis (the smallest the colouring allows): more tiles "
-                                "per colour to balance on small scenes", "-DSPHLAB_TILE_EDGE=2"),
+                                "per colour to balance on small scenes", "-DSPHLAB_TILE_EDGE=2 -DSPHLAB_TILE_EDGE_X=2"),
     "tile_edge_4": Variant("i", "half-pair tiles of 4 cells per axis (the 2-D default; 3-D default 2)",
-                           "-DSPHLAB_TILE_EDGE=4"),
+                           "-DSPHLAB_TILE_EDGE=4 -DSPHLAB_TILE_EDGE_X=4"),
     "sort_every_step": Variant("d", "particles sorted by cell every step, cells of the support (default: cells longer by "
                                     "a skin, Physics.neighbour_skin = 0.1 of the support in 2-D, 0.05 in 3-D, sorted "
                                     "again once a particle may have moved half the skin)",
@@ -142,6 +142,24 @@ VARIANTS: dict[str, Variant] = {
     "branchless_collect": Variant("g", "the batch's scan without a branch (commit 212f6e1, reverted): each candidate "
                                        "written to the batch whether in the support or not, and kept by the count",
                                   commit="212f6e1"),
+    "short_x_tiles": Variant("i", "half-pair tiles as short along x as along the other axes (the engine before "
+                                  "the tile shape change: 4 x 4 cells in 2-D, 2 x 2 x 2 in 3-D)", "-DSPHLAB_TILE_EDGE_X=1"),
+    "tile_rows_1": Variant("i", "half-pair tiles of whole rows of cells, one row high (2 colours in 2-D)",
+                           "-DSPHLAB_TILE_EDGE_X=-1 -DSPHLAB_TILE_EDGE_SLOW=1"),
+    "tile_rows_4": Variant("i", "half-pair tiles of whole rows of cells, 4 rows high (2 colours in 2-D)",
+                           "-DSPHLAB_TILE_EDGE_X=-1 -DSPHLAB_TILE_EDGE_SLOW=4"),
+    "tile_16x4": Variant("i", "half-pair tiles of 16 x 4 cells in 2-D (x by the slowest axis)",
+                         "-DSPHLAB_TILE_EDGE_X=16 -DSPHLAB_TILE_EDGE_SLOW=4"),
+    "tile_32x4": Variant("i", "half-pair tiles of 32 x 4 cells in 2-D", "-DSPHLAB_TILE_EDGE_X=32 -DSPHLAB_TILE_EDGE_SLOW=4"),
+    "tile_16x8": Variant("i", "half-pair tiles of 16 x 8 cells in 2-D", "-DSPHLAB_TILE_EDGE_X=16 -DSPHLAB_TILE_EDGE_SLOW=8"),
+    "tile_32x8": Variant("i", "half-pair tiles of 32 x 8 cells in 2-D", "-DSPHLAB_TILE_EDGE_X=32 -DSPHLAB_TILE_EDGE_SLOW=8"),
+    "tile_8x4": Variant("i", "half-pair tiles of 8 x 4 cells in 2-D", "-DSPHLAB_TILE_EDGE_X=8 -DSPHLAB_TILE_EDGE_SLOW=4"),
+    "tile3_x4": Variant("i", "3-D half-pair tiles of 4 x 2 x 2 cells", "-DSPHLAB_TILE_EDGE_X=4"),
+    "tile3_x8": Variant("i", "3-D half-pair tiles of 8 x 2 x 2 cells", "-DSPHLAB_TILE_EDGE_X=8"),
+    "tile3_x16": Variant("i", "3-D half-pair tiles of 16 x 2 x 2 cells", "-DSPHLAB_TILE_EDGE_X=16"),
+    "int32_batch_index": Variant("g", "the engine before the batch's neighbour indices were 64-bit (commit "
+                                      "072fb5d): GCC sized the vector loop by the 32-bit index, 8 double pairs per "
+                                      "iteration, the last 4 of a batch in a half-width remainder loop", commit="072fb5d"),
     "inviscid": Variant("f", "scene without artificial viscosity and density diffusion (their compile-time "
                              "specialisation; default build)", inviscid=True),
 }
@@ -373,6 +391,8 @@ def markdown(report: dict[str, Any]) -> str:
     lines = ["# Engine levers, one by one (ratios from one run)", "",
              (f"Scene: {report.get('dim', 2)}-D dam break of `sphlab.bench`, N = {report['particles']}, h/dx = 1.3, "
               "Verlet, full physics unless stated; " if report.get("scene", "dambreak") == "dambreak" else
+              f"Scene: the matched DualSPHysics dam break of `sphlab.bench` (CaseDambreakVal2D, dp = 5 mm), N = "
+              f"{report['particles']}; " if report["scene"] == "dualsphysics" else
               f"Scene: `{report['scene']}`, the {(STUDY_SCENES[report['scene']][2:] or ('smoke',))[0]} preset's scene "
               f"of the study {STUDY_SCENES[report['scene']][0]} {STUDY_SCENES[report['scene']][1]}, N = {report['particles']} "
               "at the start; ") + (
@@ -527,7 +547,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help=f"comma-separated, default all: {','.join(VARIANTS)} (default is always included)")
     ap.add_argument("--source", default=ROOT, type=Path, help="source tree to build the variants from")
     ap.add_argument("--scratch", default=SCRATCH, type=Path)
-    ap.add_argument("--scene", default="dambreak", choices=("dambreak", *STUDY_SCENES),
+    ap.add_argument("--scene", default="dambreak", choices=("dambreak", "dualsphysics", *STUDY_SCENES),
                     help="the timed scene: the dam break (default; --dim, --size) or a study's smoke scene "
                          "(sphlab.bench_processes.STUDY_SCENES; use with --no-accuracy)")
     ap.add_argument("--size", type=float, default=1e5, help="dam-break particles (default 1e5)")

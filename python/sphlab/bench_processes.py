@@ -55,7 +55,8 @@ STUDY_SCENES = {
 
 def timed_scene(spec: dict[str, Any]) -> Any:
     """The scene a timing spec names: ``spec["scene"]`` from :data:`STUDY_SCENES`, else the dam break
-    of :mod:`sphlab.bench` (``dim``, ``resolution``, ``inviscid``), with ``physics`` replaced."""
+    of :mod:`sphlab.bench` (``dim``, ``resolution``, ``inviscid``) or its matched DualSPHysics dam break
+    (``"dualsphysics"``), with ``physics`` replaced."""
     from sphlab import bench, study
 
     name = spec.get("scene", "dambreak")
@@ -63,8 +64,10 @@ def timed_scene(spec: dict[str, Any]) -> Any:
         study_name, overrides, *preset = STUDY_SCENES[name]  # the smoke preset unless a third entry names one
         mod = study.load(study_name)
         scene = mod.build(study.parameters(mod, preset[0] if preset else "smoke", overrides))
+    elif name == "dualsphysics":  # the matched DualSPHysics dam break of the issue's target (82 001 particles)
+        scene = bench.dualsphysics_scene()
     elif name != "dambreak":
-        raise ValueError(f"scene {name!r}: expected 'dambreak' or one of {sorted(STUDY_SCENES)}")
+        raise ValueError(f"scene {name!r}: expected 'dambreak', 'dualsphysics' or one of {sorted(STUDY_SCENES)}")
     elif spec.get("dim", 2) == 3:
         scene = bench.dambreak_3d_scene(spec["resolution"], "verlet")
     else:

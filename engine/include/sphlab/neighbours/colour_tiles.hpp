@@ -15,6 +15,12 @@
 #ifndef SPHLAB_TILE_EDGE
 #define SPHLAB_TILE_EDGE 0
 #endif
+#ifndef SPHLAB_TILE_EDGE_X
+#define SPHLAB_TILE_EDGE_X 0
+#endif
+#ifndef SPHLAB_TILE_EDGE_SLOW
+#define SPHLAB_TILE_EDGE_SLOW 0
+#endif
 
 namespace sphlab {
 
@@ -35,7 +41,7 @@ public:
         std::size_t total = 1, tile_total = 1;
         for (int a = 0; a < Dim; ++a) {
             const int shortest = (a == Dim - 1 ? 1 : 2) * reach;
-            count[a] = std::max(1, cells[a] / std::max(base_edge * reach, shortest));
+            count[a] = std::max(1, cells[a] / std::max(tile_length(a, cells[a], reach), shortest));
             if (periodic[a] && count[a] % 2 == 1 && count[a] > 1)
                 count[a] += cells[a] / (count[a] + 1) >= shortest ? 1 : -1;
             colours[a] = count[a] == 1 ? 1 : 2;
@@ -89,6 +95,23 @@ private:
     // Tile edge in cells per unit reach. Benchmark lever SPHLAB_TILE_EDGE (python -m
     // sphlab.bench_levers): 0 is the default, 4 in 2-D and 2 in 3-D.
     static constexpr int base_edge = SPHLAB_TILE_EDGE > 0 ? SPHLAB_TILE_EDGE : (Dim == 2 ? 4 : 2);
+    // Along x, where a tile's rows are contiguous ranges of the storage, tiles are longer where
+    // the axis has room (SPHLAB_TILE_EDGE_X cells per unit reach, default 16; -1: whole rows):
+    // measured 8-11 % faster than 4 in 2-D, 4-7 % in 3-D than 2 (README, "Tile shape").
+    // SPHLAB_TILE_EDGE_SLOW (default base_edge) sets the slowest axis alone.
+    static constexpr int long_edge_x = SPHLAB_TILE_EDGE_X != 0 ? SPHLAB_TILE_EDGE_X : 16;
+    static constexpr int edge_slow = SPHLAB_TILE_EDGE_SLOW > 0 ? SPHLAB_TILE_EDGE_SLOW : base_edge;
+    static constexpr int min_tiles_x = 4;
+
+    // The tile length in cells along axis a of `cells_a` cells (before the periodic adjustment):
+    // base_edge cells per unit reach (edge_slow on the slowest axis); along x up to long_edge_x,
+    // keeping at least min_tiles_x tiles, so that a small box keeps tiles to share between threads.
+    static int tile_length(int a, int cells_a, int reach) {
+        if (a == 0 && long_edge_x < 0) return cells_a;
+        const int base = (a == Dim - 1 ? edge_slow : base_edge) * reach;
+        if (a != 0) return base;
+        return std::max(base, std::min(long_edge_x * reach, cells_a / min_tiles_x));
+    }
 
     // One contiguous range of stored points per row of cells along x (rows with none skipped).
     void add_rows(const std::array<int, Dim>& cells, const std::vector<std::uint32_t>& cell_start,
