@@ -324,3 +324,16 @@ def test_small_periodic_box_shares_every_colour_between_tiles(dim: int) -> None:
     fn = _engine.half_stencil_colouring_2d if dim == 2 else _engine.half_stencil_colouring_3d
     tiles_per_colour = np.bincount(np.asarray(fn(pts, lower, upper, [True] * dim, s)["tile_colour"]))
     assert tiles_per_colour.min() >= 2 ** (dim - 1)
+
+
+@pytest.mark.parametrize("periodic", [(False, False), (True, False), (True, True)], ids=["closed", "x", "xy"])
+def test_half_stencil_colours_with_long_tiles_along_x(periodic: tuple[bool, ...]) -> None:
+    """A wide 2-D box, about 290 x 20 cells: tiles run up to 16 cells along x (a tile's rows are
+    contiguous storage), at least 16 tiles along the axis, 4 cells along y; the colouring still
+    writes to disjoint cells, and there are far fewer tiles than with 4-cell rows (72 x 5)."""
+    rng = np.random.default_rng(1100 + int("".join(str(int(p)) for p in periodic), 2))
+    lower, upper, support = np.zeros(2), np.array([4.0, 0.3]), 0.0125
+    pts = uniform_points(rng, 8000, lower, upper)
+    assert check_colouring(pts, lower, upper, periodic, support) == 4
+    tiles = len(np.asarray(_engine.half_stencil_colouring_2d(pts, lower, upper, list(periodic), support)["tile_colour"]))
+    assert 16 * 4 <= tiles <= 20 * 6, f"{tiles} tiles: expected about 18 along x by 5 along y"

@@ -97,20 +97,22 @@ private:
     static constexpr int base_edge = SPHLAB_TILE_EDGE > 0 ? SPHLAB_TILE_EDGE : (Dim == 2 ? 4 : 2);
     // Along x, where a tile's rows are contiguous ranges of the storage, tiles are longer where
     // the axis has room (SPHLAB_TILE_EDGE_X cells per unit reach, default 16; -1: whole rows):
-    // measured 8-11 % faster than 4 in 2-D, 4-7 % in 3-D than 2 (README, "Tile shape").
+    // measured 9-20 % faster than 4 on one thread on the matched DualSPHysics case (259 cells
+    // along x), 1-13 % on two (README, "Session 20").
     // SPHLAB_TILE_EDGE_SLOW (default base_edge) sets the slowest axis alone.
     static constexpr int long_edge_x = SPHLAB_TILE_EDGE_X != 0 ? SPHLAB_TILE_EDGE_X : 16;
     static constexpr int edge_slow = SPHLAB_TILE_EDGE_SLOW > 0 ? SPHLAB_TILE_EDGE_SLOW : base_edge;
-    static constexpr int min_tiles_x = 4;
+    static constexpr int min_tiles_x = 8;
 
     // The tile length in cells along axis a of `cells_a` cells (before the periodic adjustment):
-    // base_edge cells per unit reach (edge_slow on the slowest axis); along x up to long_edge_x,
-    // keeping at least min_tiles_x tiles, so that a small box keeps tiles to share between threads.
+    // base_edge cells per unit reach (edge_slow on the slowest axis); along x long_edge_x where
+    // that leaves at least min_tiles_x tiles (smaller boxes, 2-D at 1e4 particles and the 3-D
+    // scenes measured, ran as fast or faster with the short tiles).
     static int tile_length(int a, int cells_a, int reach) {
         if (a == 0 && long_edge_x < 0) return cells_a;
         const int base = (a == Dim - 1 ? edge_slow : base_edge) * reach;
-        if (a != 0) return base;
-        return std::max(base, std::min(long_edge_x * reach, cells_a / min_tiles_x));
+        if (a != 0 || cells_a < min_tiles_x * long_edge_x * reach) return base;
+        return std::max(base, long_edge_x * reach);
     }
 
     // One contiguous range of stored points per row of cells along x (rows with none skipped).
