@@ -329,7 +329,7 @@ def test_small_periodic_box_shares_every_colour_between_tiles(dim: int) -> None:
 @pytest.mark.parametrize("periodic", [(False, False), (True, False), (True, True)], ids=["closed", "x", "xy"])
 def test_half_stencil_colours_with_long_tiles_along_x(periodic: tuple[bool, ...]) -> None:
     """A wide 2-D box, about 290 x 20 cells: tiles run up to 16 cells along x (a tile's rows are
-    contiguous storage), at least 16 tiles along the axis, 4 cells along y; the colouring still
+    contiguous storage) on an axis of at least 8 such tiles, 4 cells along y; the colouring still
     writes to disjoint cells, and there are far fewer tiles than with 4-cell rows (72 x 5)."""
     rng = np.random.default_rng(1100 + int("".join(str(int(p)) for p in periodic), 2))
     lower, upper, support = np.zeros(2), np.array([4.0, 0.3]), 0.0125

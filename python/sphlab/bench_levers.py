@@ -154,9 +154,15 @@ VARIANTS: dict[str, Variant] = {
     "tile_16x8": Variant("i", "half-pair tiles of 16 x 8 cells in 2-D", "-DSPHLAB_TILE_EDGE_X=16 -DSPHLAB_TILE_EDGE_SLOW=8"),
     "tile_32x8": Variant("i", "half-pair tiles of 32 x 8 cells in 2-D", "-DSPHLAB_TILE_EDGE_X=32 -DSPHLAB_TILE_EDGE_SLOW=8"),
     "tile_8x4": Variant("i", "half-pair tiles of 8 x 4 cells in 2-D", "-DSPHLAB_TILE_EDGE_X=8 -DSPHLAB_TILE_EDGE_SLOW=4"),
-    "tile3_x4": Variant("i", "3-D half-pair tiles of 4 x 2 x 2 cells (on axes of at least 8 x 4 cells; measured at commit 35cf277, where the length applied down to 4 tiles per axis)", "-DSPHLAB_TILE_EDGE_X=4"),
-    "tile3_x8": Variant("i", "3-D half-pair tiles of 8 x 2 x 2 cells (on axes of at least 8 x 8 cells; measured at commit 35cf277, where the length applied down to 4 tiles per axis)", "-DSPHLAB_TILE_EDGE_X=8"),
-    "tile3_x16": Variant("i", "3-D half-pair tiles of 16 x 2 x 2 cells (on axes of at least 8 x 16 cells; measured at commit 35cf277, where the length applied down to 4 tiles per axis)", "-DSPHLAB_TILE_EDGE_X=16"),
+    "tile3_x4": Variant("i", "3-D half-pair tiles of 4 x 2 x 2 cells (on axes of at least 8 x 4 cells; "
+                              "measured at commit 35cf277, where the length applied down to 4 tiles per axis)",
+                        "-DSPHLAB_TILE_EDGE_X=4"),
+    "tile3_x8": Variant("i", "3-D half-pair tiles of 8 x 2 x 2 cells (on axes of at least 8 x 8 cells; "
+                              "measured at commit 35cf277, where the length applied down to 4 tiles per axis)",
+                        "-DSPHLAB_TILE_EDGE_X=8"),
+    "tile3_x16": Variant("i", "3-D half-pair tiles of 16 x 2 x 2 cells (on axes of at least 8 x 16 cells; "
+                              "measured at commit 35cf277, where the length applied down to 4 tiles per axis)",
+                        "-DSPHLAB_TILE_EDGE_X=16"),
     "int32_batch_index": Variant("g", "the engine before the batch's neighbour indices were 64-bit (commit "
                                       "072fb5d): GCC sized the vector loop by the 32-bit index, 8 double pairs per "
                                       "iteration, the last 4 of a batch in a half-width remainder loop", commit="072fb5d"),
