@@ -53,6 +53,9 @@ def test_throughput_positive(quick):
     assert (ds["particle_steps_per_s"] > 0).all()
     assert (ds["interactions_per_s"] > 0).all()
     assert (ds["steps"] >= 10).all()
+    # the same wall time over the fluid particles alone: every benchmark tank has walls
+    np.testing.assert_allclose(ds["cost_ns_fluid"] * ds["fluid_particles"], ds["cost_ns"] * ds["particles"], rtol=1e-9)
+    assert (ds["fluid_particles"] < ds["particles"]).all()
     assert np.isfinite(float(ds["cost_ratio_largest_vs_smallest"]))
     assert float(ds["physics_time_ratio"]) > 0
 

@@ -103,18 +103,27 @@ def scaling_quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench_scaling")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        assert bench_scaling.main(["--out", str(out), "--quick", "--sizes-2d", "1e3,2e3", "--sizes-3d", "1e3"]) == 0
+        assert bench_scaling.main(["--out", str(out), "--quick", "--sizes-2d", "1e3,2e3", "--sizes-tg", "400",
+                                   "--sizes-3d", "1e3"]) == 0
     return out, read_dataset(out / "bench_scaling.nc")
 
 
 def test_scaling_quick_writes_complete_results(scaling_quick):
     out, ds = scaling_quick
     assert (out / "bench_scaling.png").stat().st_size > 0
-    assert set(ds["scene"].values) == {"dambreak_2d", "still_water_3d"}
+    assert set(ds["scene"].values) == {"dambreak_2d", "taylor_green_2d", "still_water_3d"}
     assert set(ds["threads"].values.tolist()) == {1, 2}
-    assert ds.sizes["case"] == 6 and (ds["cost_ns"] > 0).all() and (ds["steps"] >= 10).all()
-    assert set(ds["series"].values) == {"dambreak_2d/t1", "dambreak_2d/t2", "still_water_3d/t1", "still_water_3d/t2"}
-    assert (ds["cost_max_over_min"] >= 1).all()
+    assert ds.sizes["case"] == 8 and (ds["cost_ns"] > 0).all() and (ds["steps"] >= 10).all()
+    assert set(ds["series"].values) == {f"{s}/t{t}" for s in ("dambreak_2d", "taylor_green_2d", "still_water_3d")
+                                        for t in (1, 2)}
+    assert (ds["cost_max_over_min"] >= 1).all() and (ds["cost_fluid_max_over_min"] >= 1).all()
+    # the fluid-only cost counts fewer particles for the same wall time: equal only without walls
+    walls = ds["scene"] != "taylor_green_2d"
+    assert (ds["fluid_particles"].where(walls, 0) < ds["particles"].where(walls, 1)).all()
+    assert (ds["cost_ns_fluid"] > ds["cost_ns"]).where(walls, True).all()
+    tg = ds["scene"] == "taylor_green_2d"
+    assert ((ds["fluid_particles"] == ds["particles"]) & (ds["particles"] == 400)).where(tg, True).all()
+    np.testing.assert_allclose(ds["cost_ns_fluid"].where(tg, 1), ds["cost_ns"].where(tg, 1), rtol=1e-12)
     for name in ("load_average_start", "cpu_model", "git_commit"):
         assert name in ds.attrs
 

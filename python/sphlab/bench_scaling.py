@@ -1,8 +1,13 @@
 """Engine scaling benchmark: ``python -m sphlab.bench_scaling --out DIR [--quick]``.
 
-Cost per particle-step against N (2-D dam break 1e4 ... 1e6, 3-D still water 2e4 ... 2e5) and
-against threads (1, 2), with the O(N) check (max/min cost per particle-step within 25 % per
-series; the sizes and thread counts of a series timed side by side); and the shared-machine
+Cost per particle-step against N (2-D dam break 1e4 ... 1e6, the periodic 2-D Taylor-Green
+vortex 1e4 ... 1e6, 3-D still water 2e4 ... 2e5) and against threads (1, 2), with the O(N)
+check (max/min cost per particle-step within 25 % per series; the sizes and thread counts of a
+series timed side by side). The cost is given per particle-step (every particle counted) and
+per fluid particle-step: the tanks' wall share falls with N (26 % of the dam break's particles
+at 1e4, 3 % at 1e6), and a wall particle with no fluid in reach skips its neighbour scan, so
+the first ratio also measures the scene's make-up; the wall-free Taylor-Green series has one
+cost. And the shared-machine
 check: a 2-thread run with the other core kept busy by a CPU-burning subprocess, under each
 OpenMP wait policy, as the slowdown against the same run unloaded. Each policy runs in its own
 persistent subprocess with a controlled environment, all advanced side by side, because libgomp
@@ -15,6 +20,7 @@ A benchmark, not a test: the numbers depend on the machine and on its load.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import re
@@ -28,11 +34,12 @@ from typing import Any, Iterator, Sequence
 import numpy as np
 import xarray as xr
 
-from sphlab import bench  # imports sphlab.engine: GOMP_SPINCOUNT is set in this process from here on
+from sphlab import bench, scenes  # imports sphlab.engine: GOMP_SPINCOUNT is set in this process from here on
 from sphlab.io import write_dataset
 from sphlab.provenance import provenance_attrs
 
 SIZES_2D = (1e4, 3e4, 1e5, 3e5, 1e6)
+SIZES_TG = (1e4, 3e4, 1e5, 3e5, 1e6)
 SIZES_3D = (2e4, 1e5, 2e5)
 O_N_TOLERANCE = 0.25
 ROUNDS = 8  # turns of the side-by-side timing of a series (the largest size advances 8 steps per turn)
@@ -51,16 +58,22 @@ def scene_for(name: str, target: float) -> Any:
     """The benchmark scene closest to ``target`` particles (Verlet, h/dx = 1.3, as sphlab.bench)."""
     if name == "dambreak_2d":
         return bench.dambreak_scene(bench.nearest(bench.dambreak_count, target), "verlet")
+    if name == "taylor_green_2d":  # periodic, every particle fluid; the tests' scene, Verlet as the others
+        scene = scenes.taylor_green(max(4, round(target ** 0.5)))
+        scene.physics = dataclasses.replace(scene.physics, integrator="verlet")
+        return scene
     return bench.still_water_scene(bench.nearest(bench.still_water_count, target), "verlet")
 
 
-def scaling_cases(sizes_2d: Sequence[float], sizes_3d: Sequence[float], threads: Sequence[int], quick: bool,
-                  repeats: int, wait: float = 0.0) -> list[dict[str, Any]]:
+def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d: Sequence[float],
+                  threads: Sequence[int], quick: bool, repeats: int, wait: float = 0.0) -> list[dict[str, Any]]:
     """Each scene's sizes and thread counts timed side by side (:func:`sphlab.bench.time_side_by_side`:
     every (size, threads) built, then all advanced in turn, each its share of ``repeats`` x
     default_steps steps per round), after waiting up to ``wait`` s for idle CPUs."""
     records: list[dict[str, Any]] = []
-    for name, sizes in (("dambreak_2d", sizes_2d), ("still_water_3d", sizes_3d)):
+    for name, sizes in (("dambreak_2d", sizes_2d), ("taylor_green_2d", sizes_tg), ("still_water_3d", sizes_3d)):
+        if not sizes:
+            continue
         variants, steps = {}, {}
         for target in sizes:
             scene = scene_for(name, target)
@@ -72,17 +85,19 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_3d: Sequence[float], threads:
         idle = wait_idle(max(threads) - 0.3, wait)
         rounds = max(1, min(steps.values()) // (5 if quick else bench.CHUNK_STEPS))
         for rec in bench.time_side_by_side(variants, steps, rounds).values():
-            print(f"  {name}: N={rec['particles']} threads={rec['threads']} {rec['cost_ns']:.0f} ns/part-step "
-                  f"(load {rec['load_1min']:.2f}, {idle:.2f} CPUs idle before)", flush=True)
+            print(f"  {name}: N={rec['particles']} threads={rec['threads']} {rec['cost_ns']:.0f} ns/part-step, "
+                  f"{rec['cost_ns_fluid']:.0f} per fluid particle-step (load {rec['load_1min']:.2f}, {idle:.2f} CPUs "
+                  f"idle before)", flush=True)
             records.append({**rec, "scene": name, "idle_cpus": idle})
     return records
 
 
-def linearity(records: list[dict[str, Any]]) -> dict[str, float]:
-    """max/min cost per particle-step of each (scene, threads) series."""
+def linearity(records: list[dict[str, Any]], cost: str = "cost_ns") -> dict[str, float]:
+    """max/min ``cost`` (per particle-step, or per fluid particle-step: ``cost_ns_fluid``) of each
+    (scene, threads) series."""
     out: dict[str, float] = {}
     for key in dict.fromkeys((r["scene"], r["threads"]) for r in records):
-        costs = [r["cost_ns"] for r in records if (r["scene"], r["threads"]) == key]
+        costs = [r[cost] for r in records if (r["scene"], r["threads"]) == key]
         out[f"{key[0]}/t{key[1]}"] = max(costs) / min(costs)
     return out
 
@@ -187,7 +202,8 @@ def shared_machine(size: float, steps: int, threads: int, repeats: int, wait: fl
     return records
 
 
-SCALING_VARS = ("particles", "threads", "steps", "wall_time", "particle_steps_per_s", "cost_ns", "load_1min")
+SCALING_VARS = ("particles", "fluid_particles", "threads", "steps", "wall_time", "particle_steps_per_s", "cost_ns",
+                "cost_ns_fluid", "load_1min")
 IDLE = ("1", "idle CPUs over 0.25 s just before the run (/proc/stat)")
 POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OMP_DISPLAY_ENV)"),
                "preloaded_libgomp": ("1", "1: libgomp loaded before sphlab (its GOMP_SPINCOUNT default did not apply)"),
@@ -200,8 +216,9 @@ POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OM
 
 
 def to_dataset(records: list[dict[str, Any]], policies: list[dict[str, Any]], lin: dict[str, float],
-               attrs: dict[str, Any]) -> xr.Dataset:
-    """Scaling rows on ``case``, policy rows on ``policy``, the O(N) ratios on ``series``."""
+               lin_fluid: dict[str, float], attrs: dict[str, Any]) -> xr.Dataset:
+    """Scaling rows on ``case``, policy rows on ``policy``, the O(N) ratios (per particle-step and per
+    fluid particle-step) on ``series``."""
     ds = xr.Dataset(coords={"case": [f"{r['scene']}:N{r['particles']}:t{r['threads']}" for r in records],
                             "policy": [p["policy"] for p in policies], "series": list(lin)})
     for key in SCALING_VARS:
@@ -214,6 +231,8 @@ def to_dataset(records: list[dict[str, Any]], policies: list[dict[str, Any]], li
     ds["policy_env"] = ("policy", np.array([p["env"] for p in policies], dtype=object))
     ds["cost_max_over_min"] = ("series", np.array(list(lin.values())), {
         "units": "1", "long_name": f"max/min ns per particle-step over N (O(N) if <= {1 + O_N_TOLERANCE})"})
+    ds["cost_fluid_max_over_min"] = ("series", np.array([lin_fluid[k] for k in lin]), {
+        "units": "1", "long_name": f"max/min ns per fluid particle-step over N (O(N) if <= {1 + O_N_TOLERANCE})"})
     ds.attrs.update(attrs)
     return ds
 
@@ -228,8 +247,11 @@ def plot(records: list[dict[str, Any]], policies: list[dict[str, Any]], path: Pa
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.5))
     for key in dict.fromkeys((r["scene"], r["threads"]) for r in records):
         rs = sorted((r for r in records if (r["scene"], r["threads"]) == key), key=lambda r: r["particles"])
-        ax.semilogx([r["particles"] for r in rs], [r["cost_ns"] for r in rs], "o-" if key[0][-2] == "2" else "s--",
-                    label=f"{key[0]}, {key[1]} thr")
+        line, = ax.semilogx([r["particles"] for r in rs], [r["cost_ns"] for r in rs],
+                            "o-" if key[0][-2] == "2" else "s--", label=f"{key[0]}, {key[1]} thr")
+        if any(r["fluid_particles"] < r["particles"] for r in rs):  # walls in the count: the fluid-only cost too
+            ax.semilogx([r["particles"] for r in rs], [r["cost_ns_fluid"] for r in rs], ":", color=line.get_color(),
+                        label=f"{key[0]}, {key[1]} thr, per fluid particle")
     ax.set(xlabel="particles N", ylabel="ns per particle-step", title="Cost per particle-step (Verlet)", ylim=(0, None))
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
@@ -257,6 +279,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--out", default="results", type=Path)
     ap.add_argument("--quick", action="store_true", help="tiny sizes, 10 steps, one repeat")
     ap.add_argument("--sizes-2d", default=None, help="2-D dam-break sizes (default 1e4,3e4,1e5,3e5,1e6)")
+    ap.add_argument("--sizes-tg", default=None, help="periodic Taylor-Green sizes (default 1e4,3e4,1e5,3e5,1e6; "
+                                                        "'none' skips the series)")
     ap.add_argument("--sizes-3d", default=None, help="3-D still-water sizes (default 2e4,1e5,2e5)")
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--shared-size", type=float, default=None, help="dam-break size of the shared check (1e4)")
@@ -273,6 +297,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         spin_survey(args.spin_survey.split(","), parse_sizes(args.survey_sizes, ()), repeats=args.repeats or 2)
         return 0
     sizes_2d = parse_sizes(args.sizes_2d, (1e3, 2e3) if args.quick else SIZES_2D)
+    sizes_tg = [] if args.sizes_tg == "none" else parse_sizes(args.sizes_tg, (1e3,) if args.quick else SIZES_TG)
     sizes_3d = parse_sizes(args.sizes_3d, (1e3,) if args.quick else SIZES_3D)
     threads = [int(t) for t in args.threads.split(",")]
     repeats = max(1, args.repeats or (1 if args.quick else 2))
@@ -281,26 +306,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"load average at start: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} on {os.cpu_count()} CPUs")
     start = time.perf_counter()
     wait = args.wait_idle if args.wait_idle is not None else (0.0 if args.quick else 30.0)
-    records = scaling_cases(sizes_2d, sizes_3d, threads, args.quick, repeats, wait)
-    lin = linearity(records)
+    records = scaling_cases(sizes_2d, sizes_tg, sizes_3d, threads, args.quick, repeats, wait)
+    lin, lin_fluid = linearity(records), linearity(records, "cost_ns_fluid")
     policies = shared_machine(shared_size, bench.default_steps(int(shared_size), args.quick), 2, repeats, wait)
     end_load = os.getloadavg()
-    options = {"sizes_2d": sizes_2d, "sizes_3d": sizes_3d, "threads": threads, "quick": args.quick,
+    options = {"sizes_2d": sizes_2d, "sizes_tg": sizes_tg, "sizes_3d": sizes_3d, "threads": threads, "quick": args.quick,
                "repeats": repeats, "shared_size": shared_size, "wait_idle": wait}
     attrs = provenance_attrs(options, max(threads), time.perf_counter() - start, extra={
         **bench.machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
         "integrator": "verlet", "benchmark": "sphlab cost per particle-step against N, threads and wait policy"})
     args.out.mkdir(parents=True, exist_ok=True)
-    write_dataset(to_dataset(records, policies, lin, attrs), args.out / "bench_scaling.nc")
+    write_dataset(to_dataset(records, policies, lin, lin_fluid, attrs), args.out / "bench_scaling.nc")
     plot(records, policies, args.out / "bench_scaling.png")
-    print("\n| scene | N | threads | steps | ns/part-step | Mpart-steps/s | load | idle CPUs before |\n"
-          "|---|---|---|---|---|---|---|---|")
+    print("\n| scene | N | fluid | threads | steps | ns/part-step | ns/fluid part-step | Mpart-steps/s | load | "
+          "idle CPUs before |\n|---|---|---|---|---|---|---|---|---|---|")
     for r in records:
-        print(f"| {r['scene']} | {r['particles']} | {r['threads']} | {r['steps']} | {r['cost_ns']:.0f} | "
+        print(f"| {r['scene']} | {r['particles']} | {r['fluid_particles']} | {r['threads']} | {r['steps']} | "
+              f"{r['cost_ns']:.0f} | {r['cost_ns_fluid']:.0f} | "
               f"{r['particle_steps_per_s'] / 1e6:.2f} | {r['load_1min']:.2f} | {r['idle_cpus']:.2f} |")
-    print("\nO(N) check (max/min ns per particle-step, within 25 % passes):")
+    print("\nO(N) check (max/min ns per particle-step | per fluid particle-step, within 25 % passes):")
     for series, ratio in lin.items():
-        print(f"  {series}: {ratio:.3f} {'PASS' if ratio <= 1 + O_N_TOLERANCE else 'FAIL'}")
+        verdicts = [f"{x:.3f} {'PASS' if x <= 1 + O_N_TOLERANCE else 'FAIL'}" for x in (ratio, lin_fluid[series])]
+        print(f"  {series}: {verdicts[0]} | {verdicts[1]}")
     print("\n| policy | effective GOMP_SPINCOUNT | unloaded (s) | idle CPUs before | other core busy (s) | slowdown |"
           "\n|---|---|---|---|---|---|")
     for p in policies:

@@ -93,9 +93,11 @@ class TimedVariant:
         cores = self.threads * copies
         self.sims.clear()
         gc.collect()
-        return {"particles": n, "fluid_particles": sum(len(f.points) for f in self.scene.fluids), "threads": cores,
+        fluid = sum(len(f.points) for f in self.scene.fluids)
+        return {"particles": n, "fluid_particles": fluid, "threads": cores,
                 "steps": done, "wall_time": wall, "phase_time": [after[p] - self.before[p] for p in PHASES],
                 "particle_steps_per_s": copies * n * done / wall, "cost_ns": 1e9 * wall / (copies * n * done),
+                "cost_ns_fluid": 1e9 * wall / (copies * fluid * done),
                 "peak_rss_per_particle": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0 / n,
                 "rss_increase_per_particle": self.rss / n, "integrator": self.scene.physics.integrator,
                 "load_1min": self.load, "cpu_share": self.cpu / (wall * cores)}
@@ -158,7 +160,9 @@ def time_full_run(scene: Scene, threads: int) -> dict[str, Any]:
     n, steps = len(sim.fields()["position"]), sim.step
     del sim
     gc.collect()
-    return {"particles": n, "fluid_particles": sum(len(f.points) for f in scene.fluids), "threads": threads,
+    fluid = sum(len(f.points) for f in scene.fluids)
+    return {"particles": n, "fluid_particles": fluid, "threads": threads,
             "steps": steps, "wall_time": wall, "phase_time": [after[p] - before[p] for p in PHASES],
-            "particle_steps_per_s": n * steps / wall, "cost_ns": 1e9 * wall / (n * steps), "load_1min": load,
+            "particle_steps_per_s": n * steps / wall, "cost_ns": 1e9 * wall / (n * steps),
+            "cost_ns_fluid": 1e9 * wall / (fluid * steps), "load_1min": load,
             "cpu_share": cpu / (wall * threads), "simulated_time": scene.end_time}
