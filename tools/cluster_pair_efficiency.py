@@ -2,7 +2,7 @@
 are pairs within the kernel support: a lattice of unit spacing sorted into the engine's cells
 (support x (1 + skin), x fastest), clusters of up to 4 consecutive particles of one cell, and
 every cluster pair whose bounding boxes come within the cells' reach counted in full.
-Run: `python tools/cluster_pair_efficiency.py` (README, "Session 20")."""
+Run: `python tools/cluster_pair_efficiency.py` (docs/performance.md, "Session 20")."""
 import numpy as np
 from scipy.spatial import cKDTree
 

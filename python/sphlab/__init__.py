@@ -10,7 +10,7 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 # libgomp's spin count before a waiting OpenMP thread sleeps, set for the engine unless the user
-# sets GOMP_SPINCOUNT or OMP_WAIT_POLICY (README, "Threads on a shared machine": as fast as
+# sets GOMP_SPINCOUNT or OMP_WAIT_POLICY (docs/performance.md, "Threads on a shared machine": as fast as
 # spinning on idle cores, and degrading like a passive wait when another process holds a core).
 GOMP_SPINCOUNT_DEFAULT = "300"
 

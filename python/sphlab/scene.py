@@ -238,7 +238,7 @@ class SoundSpeed:
 
 
 # Of the kernel support (Physics.neighbour_skin), by dimension: measured best of 0-0.2 on the 2-D and
-# 3-D dam breaks (README, levers); in 3-D the extra candidates of larger cells cost more.
+# 3-D dam breaks (docs/performance.md, "Levers"); in 3-D the extra candidates of larger cells cost more.
 DEFAULT_NEIGHBOUR_SKIN = {2: 0.1, 3: 0.05}
 
 

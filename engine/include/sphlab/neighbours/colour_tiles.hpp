@@ -98,7 +98,7 @@ private:
     // Along x, where a tile's rows are contiguous ranges of the storage, tiles are longer where
     // the axis has room (SPHLAB_TILE_EDGE_X cells per unit reach, default 16; -1: whole rows):
     // measured 9-20 % faster than 4 on one thread on the matched DualSPHysics case (259 cells
-    // along x), 1-13 % on two (README, "Session 20").
+    // along x), 1-13 % on two (docs/performance.md, "Session 20").
     // SPHLAB_TILE_EDGE_SLOW (default base_edge) sets the slowest axis alone.
     static constexpr int long_edge_x = SPHLAB_TILE_EDGE_X != 0 ? SPHLAB_TILE_EDGE_X : 16;
     static constexpr int edge_slow = SPHLAB_TILE_EDGE_SLOW > 0 ? SPHLAB_TILE_EDGE_SLOW : base_edge;
