@@ -57,4 +57,11 @@ def test_quick_run_writes_report(tmp_path):
         assert 18 < r["mean_neighbours"] < 23  # about 21 within 2h = 2.83 dp (self included)
         assert math.isfinite(r["ratio_to_dualsphysics"])
     assert recs[0]["steps"] == recs[1]["steps"]  # the thread count does not change the run
+    # two 1-thread copies at once: the host's ceiling for the 2-thread speed-up (at most 2 copies' worth, with
+    # slack for timer noise on a tiny run), and the speed-up measured against it
+    one, two = recs
+    assert math.isnan(one["speedup_ceiling"]) and math.isnan(one["efficiency_vs_ceiling"])
+    assert 0 < two["speedup_ceiling"] <= 2.5 and two["copies_wall_time"] > 0
+    assert math.isclose(two["efficiency_vs_ceiling"], two["speedup"] / two["speedup_ceiling"])
+    assert math.isclose(two["speedup_ceiling"], 2 * one["wall_time"] / two["copies_wall_time"])
     assert "CaseDambreakVal2D" in (tmp_path / "bench" / "dualsphysics.md").read_text()

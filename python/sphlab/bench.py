@@ -32,7 +32,7 @@ import xarray as xr
 
 from sphlab import geometry
 from sphlab.bench_timing import (PHASES, TimedVariant, run_concurrently, run_steps, time_case,  # noqa: F401
-                                 time_full_run, time_side_by_side)
+                                 time_full_run, time_full_runs_at_once, time_side_by_side)
 from sphlab import _engine
 from sphlab.io import write_dataset
 from sphlab.provenance import provenance_attrs
@@ -143,11 +143,16 @@ def dualsphysics_scene(particle_spacing: float = DUALSPHYSICS["particle_spacing"
 def dualsphysics_case(threads: Sequence[int], repeats: int, wait: float, quick: bool = False) -> list[dict[str, Any]]:
     """The matched DualSPHysics dam break timed over its whole 0.03 s at each thread count (fastest
     of ``repeats`` interleaved runs, each after waiting up to ``wait`` s for idle CPUs); ``quick``
-    runs a coarse version (dp = 0.02 m, 0.005 s) of the same scene."""
+    runs a coarse version (dp = 0.02 m, 0.005 s) of the same scene. With 1 thread among
+    ``threads``, each repeat also runs as many 1-thread copies at once as the largest thread count:
+    the machine's ceiling for that speed-up, so the 2-thread record carries its efficiency against
+    what the host gave independent runs the same minutes."""
     from sphlab.bench_scaling import wait_idle  # imports this module: import here, not at the top
 
     scene = dualsphysics_scene(0.02, 0.005) if quick else dualsphysics_scene()
     best: dict[int, dict[str, Any]] = {}
+    copies = max(threads) if 1 in threads and max(threads) > 1 else 0
+    copies_wall = math.inf
     for _ in range(repeats):
         for t in threads:
             idle = wait_idle(t - 0.3, wait)
@@ -157,6 +162,11 @@ def dualsphysics_case(threads: Sequence[int], repeats: int, wait: float, quick: 
                   f"{idle:.2f} CPUs idle before, CPU share {rec['cpu_share']:.2f})", flush=True)
             if t not in best or rec["wall_time"] < best[t]["wall_time"]:
                 best[t] = rec
+        if copies:
+            wait_idle(copies - 0.3, wait)
+            wall = time_full_runs_at_once(scene, copies)
+            print(f"  dualsphysics: {copies} 1-thread copies at once {wall:.2f} s", flush=True)
+            copies_wall = min(copies_wall, wall)
     fluid_nb, all_nb = mean_neighbours(scene)
     d = DUALSPHYSICS
     for rec in best.values():
@@ -169,6 +179,12 @@ def dualsphysics_case(threads: Sequence[int], repeats: int, wait: float, quick: 
         rec["ratio_to_dualsphysics"] = rec["particle_steps_per_s"] / rec["dualsphysics_particle_steps_per_s"]
         rec["ratio_to_target"] = (rec["particle_steps_per_s"] / d["target_2_threads"]
                                   if rec["threads"] == 2 else math.nan)
+        # copies x one run's work in copies_wall, over one run's rate
+        ceiling = (copies * best[1]["wall_time"] / copies_wall
+                   if copies and rec["threads"] == copies and math.isfinite(copies_wall) else math.nan)
+        rec["speedup_ceiling"] = ceiling
+        rec["efficiency_vs_ceiling"] = rec["speedup"] / ceiling
+        rec["copies_wall_time"] = copies_wall if rec["threads"] == copies else math.nan
     return [best[t] for t in sorted(best)]
 
 
@@ -176,12 +192,17 @@ def dualsphysics_markdown(records: list[dict[str, Any]], quick: bool) -> str:
     """The DualSPHysics comparison as a Markdown report."""
     d = DUALSPHYSICS
     lo, hi = d["range_2_threads"]
+
+    def fmt(x: float) -> str:
+        return f"{x:.2f}" if math.isfinite(x) else "-"
+
     lines = [f"# sphlab on DualSPHysics' {d['case']} (dp = {d['particle_spacing']} m, first {d['end_time']} s)"
              + (" - QUICK coarse version (dp = 0.02 m, 0.005 s), not the matched case" if quick else ""), "",
              "| threads | N (DualSPHysics 82001) | steps (DualSPHysics 1885) | wall (s) | Mpart-steps/s | "
              "DualSPHysics Mpart-steps/s | sphlab / DualSPHysics | / target 4.8e6 | Minteract/s | neighbours "
-             "fluid/all | sort/inter/integ/probes % | speed-up | load | idle CPUs | CPU share |",
-             "|" + "---|" * 15]
+             "fluid/all | sort/inter/integ/probes % | speed-up | ceiling | efficiency vs ceiling | load | idle CPUs | "
+             "CPU share |",
+             "|" + "---|" * 17]
     for r in records:
         split = "/".join(f"{100 * t / r['wall_time']:.0f}" for t in r["phase_time"])
         dsph = (f"{d['particle_steps_per_s'][1] / 1e6:.2f}" if r["threads"] == 1 else
@@ -193,7 +214,8 @@ def dualsphysics_markdown(records: list[dict[str, Any]], quick: bool) -> str:
                      f"{r['steps']} ({100 * r['steps_vs_dualsphysics']:+.1f} %) | {r['wall_time']:.2f} | "
                      f"{r['particle_steps_per_s'] / 1e6:.2f} | {dsph} | {ratio} | {target} | "
                      f"{r['interactions_per_s'] / 1e6:.1f} | {r['mean_neighbours']:.1f}/{r['mean_neighbours_all']:.1f} | "
-                     f"{split} | {r['speedup']:.2f} | {r['load_1min']:.2f} | {r['idle_cpus']:.2f} | "
+                     f"{split} | {r['speedup']:.2f} | {fmt(r['speedup_ceiling'])} | {fmt(r['efficiency_vs_ceiling'])} | "
+                     f"{r['load_1min']:.2f} | {r['idle_cpus']:.2f} | "
                      f"{r['cpu_share']:.2f} |")
     lines += ["", f"- scene: fluid {d['column'][0]:g} m x {d['column'][1]:g} m ({records[0]['fluid_particles']} "
               f"particles) in an open-top {d['tank'][0]:g} m x {d['tank'][1]:g} m tank with "
@@ -204,7 +226,9 @@ def dualsphysics_markdown(records: list[dict[str, Any]], quick: bool) -> str:
               "- timed: the whole run from t = 0 to the end time (every step), scene building excluded; fastest of "
               "the interleaved repeats; speed-up = 1-thread wall / this wall; 2-thread ratio to DualSPHysics given "
               "against its 3.1-3.3e6 range; neighbours within 2h at t = 0, self included; CPU share = process CPU "
-              "time / (wall x threads), near 1 when nothing else ran"]
+              "time / (wall x threads), near 1 when nothing else ran; ceiling = throughput of as many 1-thread "
+              "copies run at once as threads over one 1-thread run's (fastest repeat of each), what the host gives "
+              "independent runs; efficiency vs ceiling = speed-up / ceiling"]
     return "\n".join(lines)
 
 

@@ -145,6 +145,18 @@ def cpu_seconds() -> float:
     return r.ru_utime + r.ru_stime
 
 
+def time_full_runs_at_once(scene: Scene, copies: int) -> float:
+    """Wall time of ``copies`` 1-thread simulations of ``scene``, each run from t = 0 to its end
+    time, all at once: what the machine gives that many independent runs (the ceiling for a
+    ``copies``-thread speed-up)."""
+    gc.collect()
+    sims = [build_simulation(scene, 1).simulation for _ in range(copies)]
+    wall = run_concurrently([lambda s=s: s.advance(scene.end_time) for s in sims])
+    sims.clear()
+    gc.collect()
+    return wall
+
+
 def time_full_run(scene: Scene, threads: int) -> dict[str, Any]:
     """Build a fresh simulation and time it from t = 0 to the scene's end time (all its steps)."""
     gc.collect()
