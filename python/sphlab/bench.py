@@ -188,13 +188,15 @@ def dualsphysics_case(threads: Sequence[int], repeats: int, wait: float, quick: 
     return [best[t] for t in sorted(best)]
 
 
+def ratio_text(x: float) -> str:
+    """A ratio for the Markdown tables: two decimals, '-' where it is undefined (NaN)."""
+    return "-" if math.isnan(x) else f"{x:.2f}"
+
+
 def dualsphysics_markdown(records: list[dict[str, Any]], quick: bool) -> str:
     """The DualSPHysics comparison as a Markdown report."""
     d = DUALSPHYSICS
     lo, hi = d["range_2_threads"]
-
-    def fmt(x: float) -> str:
-        return f"{x:.2f}" if math.isfinite(x) else "-"
 
     lines = [f"# sphlab on DualSPHysics' {d['case']} (dp = {d['particle_spacing']} m, first {d['end_time']} s)"
              + (" - QUICK coarse version (dp = 0.02 m, 0.005 s), not the matched case" if quick else ""), "",
@@ -214,7 +216,7 @@ def dualsphysics_markdown(records: list[dict[str, Any]], quick: bool) -> str:
                      f"{r['steps']} ({100 * r['steps_vs_dualsphysics']:+.1f} %) | {r['wall_time']:.2f} | "
                      f"{r['particle_steps_per_s'] / 1e6:.2f} | {dsph} | {ratio} | {target} | "
                      f"{r['interactions_per_s'] / 1e6:.1f} | {r['mean_neighbours']:.1f}/{r['mean_neighbours_all']:.1f} | "
-                     f"{split} | {r['speedup']:.2f} | {fmt(r['speedup_ceiling'])} | {fmt(r['efficiency_vs_ceiling'])} | "
+                     f"{split} | {r['speedup']:.2f} | {ratio_text(r['speedup_ceiling'])} | {ratio_text(r['efficiency_vs_ceiling'])} | "
                      f"{r['load_1min']:.2f} | {r['idle_cpus']:.2f} | "
                      f"{r['cpu_share']:.2f} |")
     lines += ["", f"- scene: fluid {d['column'][0]:g} m x {d['column'][1]:g} m ({records[0]['fluid_particles']} "
@@ -405,16 +407,13 @@ def markdown_table(records: list[dict[str, Any]]) -> str:
             "peak RSS/N (B) | RSS growth/N (B) | load |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
 
-    def num(x: float) -> str:
-        return "-" if math.isnan(x) else f"{x:.2f}"
-
     for r in records:
         split = "/".join(f"{100 * t / r['wall_time']:.0f}" for t in r["phase_time"])
         lines.append(f"| {r['scene']} | {r['group']} | {r['physics']} | {r['particles']} | {r['threads']} | "
                      f"{r['steps']} | {r['wall_time']:.3f} | {r['particle_steps_per_s'] / 1e6:.2f} | "
                      f"{r['interactions_per_s'] / 1e6:.1f} | {r['mean_neighbours']:.1f}/{r['mean_neighbours_all']:.1f}"
-                     f" | {split} | {r['cost_ns']:.0f} | {r['speedup']:.2f} | {num(r['speedup_ceiling'])} | "
-                     f"{num(r['efficiency_vs_ceiling'])} | {r['peak_rss_per_particle']:.0f} | "
+                     f" | {split} | {r['cost_ns']:.0f} | {r['speedup']:.2f} | {ratio_text(r['speedup_ceiling'])} | "
+                     f"{ratio_text(r['efficiency_vs_ceiling'])} | {r['peak_rss_per_particle']:.0f} | "
                      f"{r['rss_increase_per_particle']:.0f} | {r['load_1min']:.1f} |")
     return "\n".join(lines)
 

@@ -39,7 +39,7 @@ from sphlab.io import write_dataset
 from sphlab.provenance import provenance_attrs
 
 SIZES_2D = (1e4, 3e4, 1e5, 3e5, 1e6)
-SIZES_TG = (1e4, 3e4, 1e5, 3e5, 1e6)
+SIZES_TG = SIZES_2D  # Taylor-Green: the dam break's sizes
 SIZES_3D = (2e4, 1e5, 2e5)
 O_N_TOLERANCE = 0.25
 ROUNDS = 8  # turns of the side-by-side timing of a series (the largest size advances 8 steps per turn)
