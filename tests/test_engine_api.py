@@ -133,3 +133,17 @@ def test_advance_may_run_past_its_target_up_to_stop_at():
     assert float(chunked.time.values[-1]) == pytest.approx(scene.end_time, rel=1e-12)
     with pytest.raises(ValueError, match="stop_at"):
         sim.advance(sim.time + 1.0, stop_at=sim.time + 0.5)
+
+
+def test_time_step_force_limit_is_that_of_the_largest_fluid_acceleration():
+    """The interaction pass records the largest fluid |a| as it writes the accelerations (the time
+    step takes no pass of its own): with Verlet, one pass per step, the last step's force limit
+    is Eq. 2.38 of the fluid accelerations the engine holds after it."""
+    scene = hydrostatic_tank(end_time=0.05, integrator="verlet")
+    sim = build_simulation(scene, threads=2).simulation
+    sim.advance(0.02)
+    f = sim.fields()
+    fluid = f["kind"] == 0
+    a_max = np.sqrt((f["acceleration"][fluid] ** 2).sum(axis=1)).max()
+    h = scene.smoothing_length
+    assert sim.time_step_limit()["dt_force"] == pytest.approx(np.sqrt(h / a_max), rel=1e-12)

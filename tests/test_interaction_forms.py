@@ -111,7 +111,7 @@ def _difference(make, t: float, threads: int = 2) -> dict[str, float]:
 def test_half_pairs_equal_the_gather_loop_to_round_off(name: str) -> None:
     make, t = HALF_PAIR_SCENES[name]
     diff = _difference(make, t)
-    assert set(diff) >= {"acceleration", "density_rate", "max_viscous_rate"}
+    assert set(diff) >= {"acceleration", "density_rate", "max_viscous_rate", "max_fluid_acceleration_squared"}
     if name.startswith("sps_"):
         assert "sps_stress" in diff
     bad = {k: v for k, v in diff.items() if not v < TOLERANCE}

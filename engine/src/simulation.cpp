@@ -87,6 +87,7 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
     for (std::size_t i = 0; i < n; ++i) {
         require(ps_.kind[i] <= 4, "kind", "particle kind must be fluid, fixed_boundary, moving_boundary, inflow or outflow");
         require(!is_buffer(ps_.kind[i]) || ps_.body_id[i] < 0, "body_id", "an inflow/outflow particle cannot belong to a body");
+        if (is_buffer(ps_.kind[i])) params_.open_boundaries = true;  // (buffers without a zone: the gather rules still hold)
         require(ps_.body_id[i] < static_cast<std::int32_t>(bodies_.size()), "body_id", "refers to a missing body");
         require(ps_.kind[i] != static_cast<std::uint8_t>(ParticleKind::moving_boundary) || ps_.body_id[i] >= 0,
                 "body_id", "a moving boundary particle must belong to a body");
@@ -100,6 +101,7 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
     for (const auto& b : bodies_) b.motion.validate();
 
     eos_ = TaitEOS(c.reference_density, c.gamma, c.sound_speed, c.background_pressure);
+    state_limits_ = {c.reference_density, c.max_density_deviation, c.domain_lower, c.domain_upper, c.periodic};
     params_.h = c.smoothing_length;
     params_.eta2 = 0.01 * c.smoothing_length * c.smoothing_length;
     params_.sound_speed = c.sound_speed;
@@ -197,6 +199,7 @@ void Simulation<Dim>::add_open_boundary(const OpenBoundaryZone<Dim>& zone) {
     require(step_ == 0, "open boundary", "must be added before the first step");
     const Real support = 2.0 * config_.smoothing_length;
     open_.add(zone, support, config_.domain_lower, config_.domain_upper, ps_);
+    params_.open_boundaries = true;
     if (zone.type == OpenBoundaryType::outlet) {
         WallCut<Dim> cut;  // walls within a support of the threshold, or beyond it
         cut.axis = zone.axis;
@@ -284,15 +287,11 @@ void Simulation<Dim>::advance(Real t_end, Real stop_at) {
         // The symplectic corrector sorts and interacts again: those passes count in their own
         // phases, not twice (integration is the step's time less theirs).
         const double nested0 = timings.interaction + timings.sort + timings.open_boundaries;
-        if (config_.integrator == IntegratorType::symplectic) symplectic_step(dt);
-        else verlet_step(dt);
-        reflect_at_symmetry_plane();
-        Real moved = 0.0;
-        const Failure f = check_state<Dim>(ps_, config_.reference_density, config_.max_density_deviation,
-                                           config_.domain_lower, config_.domain_upper, config_.periodic, moved);
-        moved_since_sort_ += moved;
+        const StepCheck end = config_.integrator == IntegratorType::symplectic ? symplectic_step(dt) : verlet_step(dt);
+        moved_since_sort_ += end.moved;
         timings.integration += (omp_get_wtime() - t0) - (timings.interaction + timings.sort + timings.open_boundaries - nested0);
-        if (f.failed) {
+        if (end.first_fault >= 0) {
+            const Failure f = failure_at(ps_, end.first_fault, state_limits_);  // before the restore: it reads the fault
             restore_start_state();
             throw BlowUp(time_ + dt, step_ + 1, f.particle_id, f.cause);
         }
@@ -327,7 +326,10 @@ std::vector<std::pair<std::string, Real>> Simulation<Dim>::interaction_forms_dif
         {"acceleration", relative(a.acceleration, b.acceleration)},
         {"density_rate", relative(a.density_rate, b.density_rate)},
         {"max_viscous_rate", std::abs(a.max_viscous_rate - b.max_viscous_rate) /
-                                 std::max(std::abs(b.max_viscous_rate), std::numeric_limits<Real>::min())}};
+                                 std::max(std::abs(b.max_viscous_rate), std::numeric_limits<Real>::min())},
+        {"max_fluid_acceleration_squared",
+         std::abs(a.max_fluid_acceleration_squared - b.max_fluid_acceleration_squared) /
+             std::max(std::abs(b.max_fluid_acceleration_squared), std::numeric_limits<Real>::min())}};
     if (config_.shifting) {
         out.emplace_back("concentration_gradient", relative(a.concentration_gradient, b.concentration_gradient));
         out.emplace_back("position_divergence", relative(a.position_divergence, b.position_divergence));
@@ -396,33 +398,65 @@ void Simulation<Dim>::wrap_periodic() {
     }
 }
 
-// Free slip at the symmetry plane: a particle that crossed it is reflected back with its normal
-// velocity reversed, as its mirror image would have entered.
+// Free slip at the symmetry plane: a fluid particle that crossed it is reflected back with its
+// normal velocity reversed, as its mirror image would have entered.
 template <int Dim>
-void Simulation<Dim>::reflect_at_symmetry_plane() {
+void Simulation<Dim>::reflect_particle(std::ptrdiff_t i) {
     const int a = params_.symmetry_axis;
-    if (a < 0) return;
+    if (!is_fluid(ps_.kind[i])) return;
     const Real plane = params_.symmetry_position;
     const bool upper = config_.symmetry_side > 0;
+    Real& x = ps_.position[i][a];
+    const bool beyond = upper ? x >= plane : x < plane;  // the domain is [lower, upper)
+    if (!beyond) return;
+    x = 2.0 * plane - x;
+    if (upper && x >= plane) x = std::nextafter(plane, -1e300);
+    ps_.velocity[i][a] = -ps_.velocity[i][a];
+}
+
+// The last loop of a step, one pass over the particles: update(i) advances particle i (the
+// integrator's rule, ending in finish_update), and what else the step does to i alone follows in
+// the same pass: shifting (fluid), the prescribed pose at t (moving boundaries), the reflection
+// at a symmetry plane (fluid) and the state check. One pass for what were up to five: these
+// loops are memory-bound, so a second thread shares little of a pass, and each pass ended in a
+// barrier (docs/performance.md, "Session 22").
+template <int Dim>
+template <class Update>
+typename Simulation<Dim>::StepCheck Simulation<Dim>::update_particles(Real dt, Real t, Update&& update) {
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps_.size());
-#pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
-        if (!is_fluid(ps_.kind[i])) continue;
-        Real& x = ps_.position[i][a];
-        const bool beyond = upper ? x >= plane : x < plane;  // the domain is [lower, upper)
-        if (!beyond) continue;
-        x = 2.0 * plane - x;
-        if (upper && x >= plane) x = std::nextafter(plane, -1e300);
-        ps_.velocity[i][a] = -ps_.velocity[i][a];
+    const std::vector<Pose<Dim>> poses = body_poses(t);  // empty without moving bodies
+    const bool shifting = config_.shifting, mirror = params_.symmetry_axis >= 0;
+    std::ptrdiff_t first = n;
+    Real d2 = 0.0;
+#pragma omp parallel reduction(min : first) reduction(max : d2)
+    {
+        // Each thread's own copies, which the compiler keeps in registers (the shared ones, in
+        // memory, it would read again after every store to a particle's double).
+        auto update_i = update;
+        const StateLimits<Dim> limits = state_limits_;
+#pragma omp for schedule(static)
+        for (std::ptrdiff_t i = 0; i < n; ++i) {
+            update_i(i);
+            if (shifting) shift_particle(i, dt);
+            if (!poses.empty()) pose_particle(i, poses);
+            if (mirror) reflect_particle(i);
+            if (i < first && state_fault(ps_, i, limits) != StateFault::none) first = i;
+            d2 = std::max(d2, (ps_.position[i] - ps_.position_start[i]).squaredNorm());
+        }
     }
+    return {first == n ? -1 : first, std::sqrt(d2)};
 }
 
 // Symplectic predictor-corrector (Eq. 2.32-2.35 in the DualSPHysics form).
 template <int Dim>
-void Simulation<Dim>::symplectic_step(Real dt) {
+typename Simulation<Dim>::StepCheck Simulation<Dim>::symplectic_step(Real dt) {
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps_.size());
     const Real half = 0.5 * dt;
-#pragma omp parallel for schedule(static)
+    // The predictor also sets the bodies' poses at mid-step and measures how far the particles
+    // moved (one pass).
+    const std::vector<Pose<Dim>> mid_poses = body_poses(time_ + half);
+    Real d2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : d2)
     for (std::ptrdiff_t i = 0; i < n; ++i) {
         ps_.position_start[i] = ps_.position[i];
         ps_.velocity_start[i] = ps_.velocity[i];
@@ -435,12 +469,13 @@ void Simulation<Dim>::symplectic_step(Real dt) {
         }
         ps_.density[i] += half * ps_.density_rate[i];
         finish_update(i);
+        if (!mid_poses.empty()) pose_particle(i, mid_poses);
+        d2 = std::max(d2, (ps_.position[i] - ps_.position_start[i]).squaredNorm());
     }
-    move_bodies(time_ + half);
     if (!sorts_every_step()) {
         // The corrector's pass sees the predicted positions: sort again first if they may have
         // left the skin.
-        const Real moved = max_step_displacement(ps_);
+        const Real moved = std::sqrt(d2);
         if (!(moved_since_sort_ + moved < 0.5 * cells_.skin())) {
             sort_particles(true);
             moved_since_sort_ = moved;  // |x_end - x_mid| <= |x_end - x_start| + |x_mid - x_start|
@@ -448,8 +483,7 @@ void Simulation<Dim>::symplectic_step(Real dt) {
     }
     interact();
     record_body_forces(time_ + half);
-#pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
+    return update_particles(dt, time_ + dt, [this, dt, half](std::ptrdiff_t i) {
         const Real eps = -ps_.density_rate[i] / ps_.density[i] * dt;
         ps_.density[i] = ps_.density_start[i] * (2.0 - eps) / (2.0 + eps);
         if (is_fluid(ps_.kind[i])) {
@@ -459,18 +493,15 @@ void Simulation<Dim>::symplectic_step(Real dt) {
             ps_.position[i] = ps_.position_start[i] + dt * ps_.velocity[i];
         }
         finish_update(i);
-    }
-    if (config_.shifting) apply_shifting(dt);
-    move_bodies(time_ + dt);
+    });
 }
 
 // Verlet scheme with an Euler step every verlet_correction_interval steps (DualSPHysics form).
 template <int Dim>
-void Simulation<Dim>::verlet_step(Real dt) {
-    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps_.size());
+typename Simulation<Dim>::StepCheck Simulation<Dim>::verlet_step(Real dt) {
     const bool euler = (verlet_counter_ % config_.verlet_correction_interval) == 0;
-#pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
+    record_body_forces(time_);  // (the update below moves no body particle)
+    const StepCheck check = update_particles(dt, time_ + dt, [this, dt, euler](std::ptrdiff_t i) {
         // From here on the previous state is this step's start (restore_start_state).
         ps_.position_start[i] = ps_.position[i];
         const Real rho_base = euler ? ps_.density[i] : ps_.density_previous[i];
@@ -485,24 +516,18 @@ void Simulation<Dim>::verlet_step(Real dt) {
             ps_.position[i] += dt * ps_.velocity[i];
         }
         finish_update(i);
-    }
-    record_body_forces(time_);
-    if (config_.shifting) apply_shifting(dt);
-    move_bodies(time_ + dt);
+    });
     ++verlet_counter_;
+    return check;
 }
 
 template <int Dim>
-void Simulation<Dim>::apply_shifting(Real dt) {
-    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps_.size());
-#pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
-        if (!is_fluid(ps_.kind[i])) continue;
-        ps_.position[i] += shifting_displacement<Dim>(config_.shifting_coefficient, params_.h, ps_.velocity[i], dt,
-                                                      ps_.concentration_gradient[i], ps_.position_divergence[i],
-                                                      config_.shifting_surface_threshold);
-        finish_update(i);
-    }
+void Simulation<Dim>::shift_particle(std::ptrdiff_t i, Real dt) {
+    if (!is_fluid(ps_.kind[i])) return;
+    ps_.position[i] += shifting_displacement<Dim>(config_.shifting_coefficient, params_.h, ps_.velocity[i], dt,
+                                                  ps_.concentration_gradient[i], ps_.position_divergence[i],
+                                                  config_.shifting_surface_threshold);
+    finish_update(i);
 }
 
 template <int Dim>
@@ -521,22 +546,34 @@ void Simulation<Dim>::restore_start_state() {
     refresh_pressure();
 }
 
+// Every body's pose at time t, or none where no body moves.
+template <int Dim>
+std::vector<Pose<Dim>> Simulation<Dim>::body_poses(Real t) const {
+    std::vector<Pose<Dim>> poses;
+    if (!any_moving_) return poses;
+    for (const auto& b : bodies_) poses.push_back(b.motion.pose(t));
+    return poses;
+}
+
+// A moving boundary particle takes its place and velocity from its body's pose (others: nothing).
+template <int Dim>
+void Simulation<Dim>::pose_particle(std::ptrdiff_t i, const std::vector<Pose<Dim>>& poses) {
+    if (ps_.kind[i] != static_cast<std::uint8_t>(ParticleKind::moving_boundary)) return;
+    const auto& body = bodies_[ps_.body_id[i]];
+    const Pose<Dim>& p = poses[ps_.body_id[i]];
+    const Vec<Dim> c = body.motion.centre;
+    const Vec<Dim> r = p.rotation * (ps_.reference_position[i] - c);
+    ps_.position[i] = c + p.displacement + r;
+    ps_.velocity[i] = p.point_velocity(r);
+}
+
 template <int Dim>
 void Simulation<Dim>::move_bodies(Real t) {
-    if (!any_moving_) return;
-    std::vector<Pose<Dim>> poses;
-    for (const auto& b : bodies_) poses.push_back(b.motion.pose(t));
+    const std::vector<Pose<Dim>> poses = body_poses(t);
+    if (poses.empty()) return;
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps_.size());
 #pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
-        if (ps_.kind[i] != static_cast<std::uint8_t>(ParticleKind::moving_boundary)) continue;
-        const auto& body = bodies_[ps_.body_id[i]];
-        const Pose<Dim>& p = poses[ps_.body_id[i]];
-        const Vec<Dim> c = body.motion.centre;
-        const Vec<Dim> r = p.rotation * (ps_.reference_position[i] - c);
-        ps_.position[i] = c + p.displacement + r;
-        ps_.velocity[i] = p.point_velocity(r);
-    }
+    for (std::ptrdiff_t i = 0; i < n; ++i) pose_particle(i, poses);
 }
 
 template <int Dim>

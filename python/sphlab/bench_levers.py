@@ -133,6 +133,11 @@ VARIANTS: dict[str, Variant] = {
                                             "rho0 (1 -/+ limit), instead of dividing rho by rho0 for every particle "
                                             "(commit b06784f; the division was a third of that check's profile "
                                             "samples, the check 2.8 % of the run)", commit="b06784f"),
+    "separate_step_passes": Variant("i", "the engine before the step's end was one pass (commit 50b35bd): the "
+                                         "integrator's update, the state check, shifting, body poses and the "
+                                         "time step's acceleration maximum each ran a pass over the particles of its "
+                                         "own, and every interaction pass scanned the kinds for open-boundary buffers",
+                                    commit="50b35bd"),
     "unpadded_sums": Variant("d", "each particle's sums in the half-pair loop unpadded (24 bytes in 2-D, where the "
                                   "default pads them to 32 so that none straddles two cache lines)",
                              "-DSPHLAB_PAD_SUMS=0"),

@@ -33,6 +33,9 @@ struct ParticleSet {
     // The largest u_kl.x_kl/(r^2+eta^2) of any interacting pair, for Eq. 2.39 (1/s): with one
     // sound speed for all particles the time step needs only this maximum, not each particle's.
     Real max_viscous_rate = 0.0;
+    // The largest |a|^2 of a fluid particle, for Eq. 2.38 (m^2/s^4): taken by the pass as it
+    // writes the accelerations, so the time step needs no pass of its own.
+    Real max_fluid_acceleration_squared = 0.0;
     std::vector<Vec<Dim>> concentration_gradient;  // shifting only (1/m)
     std::vector<Real> position_divergence;        // shifting only: free-surface detector
     bool with_shifting = false;  // the two above are allocated (shifting scenes only)

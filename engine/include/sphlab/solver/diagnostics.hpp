@@ -2,6 +2,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <string>
@@ -42,54 +43,50 @@ struct Failure {
     std::string cause;
 };
 
-// The largest distance a particle moved from the start of the step, |x - x_start| (m): with the
-// cell list's skin it says when the particles must be sorted again.
+// What the state check of a step's end finds wrong with one particle.
+enum class StateFault : int { none = 0, non_finite, density, left_domain };
+
+// The bounds a particle's state must keep: density within max_deviation of rho0, fluid inside the
+// non-periodic faces of the domain.
 template <int Dim>
-Real max_step_displacement(const ParticleSet<Dim>& ps) {
-    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps.size());
-    Real d2 = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : d2)
-    for (std::ptrdiff_t i = 0; i < n; ++i) d2 = std::max(d2, (ps.position[i] - ps.position_start[i]).squaredNorm());
-    return std::sqrt(d2);
+struct StateLimits {
+    Real rho0 = 1000.0, max_deviation = 0.1;
+    Vec<Dim> lower = Vec<Dim>::Zero(), upper = Vec<Dim>::Zero();
+    std::array<bool, Dim> periodic{};
+};
+
+// Particle i's fault, if any: non-finite state, density beyond the limit, or (fluid) outside the
+// domain. Called per particle by the integrator's last loop of a step (Simulation::update_particles),
+// so the check costs no pass of its own.
+template <int Dim>
+StateFault state_fault(const ParticleSet<Dim>& ps, std::ptrdiff_t i, const StateLimits<Dim>& lim) {
+    const bool finite = ps.position[i].allFinite() && ps.velocity[i].allFinite() && std::isfinite(ps.density[i]);
+    if (!finite) return StateFault::non_finite;
+    if (!is_fluid(ps.kind[i])) return StateFault::none;
+    if (std::abs(ps.density[i] / lim.rho0 - 1.0) > lim.max_deviation) return StateFault::density;
+    for (int a = 0; a < Dim; ++a)
+        if (!lim.periodic[a] && (ps.position[i][a] < lim.lower[a] || ps.position[i][a] >= lim.upper[a]))
+            return StateFault::left_domain;
+    return StateFault::none;
 }
 
-// Checks every particle for non-finite state, density beyond the limit, or (fluid) leaving the
-// non-periodic domain; reports the lowest offending storage index so the report is reproducible.
-// Also sets max_displacement to max_step_displacement (one pass for both).
+// The report on the lowest storage index found faulty (lowest, so that it is reproducible), or
+// no failure where first is -1.
 template <int Dim>
-Failure check_state(const ParticleSet<Dim>& ps, Real rho0, Real max_deviation, const Vec<Dim>& lower,
-                    const Vec<Dim>& upper, const std::array<bool, Dim>& periodic, Real& max_displacement) {
-    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps.size());
-    auto bad = [&](std::ptrdiff_t i) -> int {
-        const bool finite = ps.position[i].allFinite() && ps.velocity[i].allFinite() && std::isfinite(ps.density[i]);
-        if (!finite) return 1;
-        if (!is_fluid(ps.kind[i])) return 0;
-        if (std::abs(ps.density[i] / rho0 - 1.0) > max_deviation) return 2;
-        for (int a = 0; a < Dim; ++a)
-            if (!periodic[a] && (ps.position[i][a] < lower[a] || ps.position[i][a] >= upper[a])) return 3;
-        return 0;
-    };
-    std::ptrdiff_t first = n;
-    Real d2 = 0.0;
-#pragma omp parallel for schedule(static) reduction(min : first) reduction(max : d2)
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
-        if (i < first && bad(i)) first = i;
-        d2 = std::max(d2, (ps.position[i] - ps.position_start[i]).squaredNorm());
-    }
-    max_displacement = std::sqrt(d2);
+Failure failure_at(const ParticleSet<Dim>& ps, std::ptrdiff_t first, const StateLimits<Dim>& lim) {
     Failure f;
-    if (first == n) return f;
+    if (first < 0) return f;
     f.failed = true;
     f.particle = first;
     f.particle_id = ps.id[first];
-    switch (bad(first)) {
-        case 1:
+    switch (state_fault(ps, first, lim)) {
+        case StateFault::non_finite:
             f.cause = "non-finite position, velocity or density (NaN/Inf): the scheme became unstable; reduce the "
                       "Courant number or increase the speed of sound or the viscosity";
             break;
-        case 2:
-            f.cause = "density deviation |rho/rho0 - 1| = " + std::to_string(std::abs(ps.density[first] / rho0 - 1.0)) +
-                      " exceeds the limit " + std::to_string(max_deviation) +
+        case StateFault::density:
+            f.cause = "density deviation |rho/rho0 - 1| = " + std::to_string(std::abs(ps.density[first] / lim.rho0 - 1.0)) +
+                      " exceeds the limit " + std::to_string(lim.max_deviation) +
                       ": the speed of sound is too low for the flow, or particles are compressed against a wall";
             break;
         default:

@@ -67,6 +67,7 @@ struct InteractionParams {
     Real particle_spacing = 1.0;
     Vec<Dim> gravity = Vec<Dim>::Zero();
     std::vector<WallCut<Dim>> wall_cuts;  // one per outlet
+    bool open_boundaries = false;  // the scene has inlets or outlets: buffer particles may exist
 };
 
 // Whether a particle is a wall next to an outlet (WallCut), for both forms of the loop.
@@ -126,8 +127,8 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
 #pragma omp parallel for schedule(static)
     for (std::ptrdiff_t i = 0; i < n; ++i) pr2[i] = pressure[i] / (rho[i] * rho[i]);
 
-    Real max_visc = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : max_visc)
+    Real max_visc = 0.0, max_acc2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : max_visc, max_acc2)
     for (std::ptrdiff_t k = 0; k < n; ++k) {
         const std::ptrdiff_t i = cells.stored(k);  // k itself unless SPHLAB_CELL_INDEX_ONLY
         const bool fluid_i = is_fluid(kind[i]);
@@ -203,7 +204,10 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
             });
         }
 
-        if (fluid_i) acc += prm.gravity;
+        if (fluid_i) {
+            acc += prm.gravity;
+            max_acc2 = std::max(max_acc2, acc.squaredNorm());
+        }
         ps.acceleration[i] = acc;
         ps.density_rate[i] = (cut_i ? 0.0 : drho) + drho_diffusion;
         max_visc = std::max(max_visc, visc_rate);
@@ -216,6 +220,7 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
                                    : SymTensor<Dim>::Zero();
     }
     ps.max_viscous_rate = max_visc;
+    ps.max_fluid_acceleration_squared = max_acc2;
     // The stress built from this pass's velocity gradient is read by the next pass (a one-pass
     // lag, as in DualSPHysics): reading and writing one array would race between threads.
     if constexpr (F::viscosity == ViscosityType::laminar_sps) ps.sps_stress.swap(ps.sps_stress_next);

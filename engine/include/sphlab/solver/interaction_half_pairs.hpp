@@ -47,10 +47,12 @@ template <int Dim>
 bool needs_gather_loop(const InteractionParams<Dim>& prm, bool one_sided) { return prm.symmetry_axis >= 0 && one_sided; }
 
 // Whether some pair may be one-sided: open-boundary buffers (they change kind between sorts, so
-// the list keeps all their pairs) or walls at an outlet.
+// the list keeps all their pairs) or walls at an outlet. (Only a scene with open boundaries
+// pays for the scan.)
 template <int Dim>
 bool has_one_sided_pairs(const ParticleSet<Dim>& ps, const InteractionParams<Dim>& prm) {
     if (!prm.wall_cuts.empty()) return true;
+    if (!prm.open_boundaries) return false;
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps.size());
     const std::uint8_t* kind = ps.kind.data();
     bool buffers = false;
@@ -326,7 +328,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
         return max_visc;
     };
 
-    Real max_visc = 0.0;
+    Real max_visc = 0.0, max_acc2 = 0.0;
 #pragma omp parallel
     {
 #pragma omp for schedule(static)
@@ -341,12 +343,15 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
             for (std::ptrdiff_t t = first; t < last; ++t)
                 max_visc = std::max(max_visc, run_flattened(tile_pairs, tiles.tile(t)));
         }
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) reduction(max : max_acc2)
         for (std::ptrdiff_t i = 0; i < n; ++i) {
             const Real* sum_i = sum + i * W;
             Vec<Dim> acc;
             for (int d = 0; d < Dim; ++d) acc[d] = sum_i[ACC + d];
-            if (is_fluid(kind[i])) acc += prm.gravity;
+            if (is_fluid(kind[i])) {
+                acc += prm.gravity;
+                max_acc2 = std::max(max_acc2, acc.squaredNorm());
+            }
             ps.acceleration[i] = acc;
             ps.density_rate[i] = sum_i[DRHO];
             if constexpr (F::shifting) {
@@ -365,6 +370,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
         }
     }
     ps.max_viscous_rate = max_visc;
+    ps.max_fluid_acceleration_squared = max_acc2;
     // The stress from this pass's strain rate is read by the next pass (as the gather loop does).
     if constexpr (sps) ps.sps_stress.swap(ps.sps_stress_next);
 }

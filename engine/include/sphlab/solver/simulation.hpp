@@ -126,16 +126,26 @@ private:
     bool sort_due() const;
     bool sorts_every_step() const;
     void interact();
-    void symplectic_step(Real dt);
-    void verlet_step(Real dt);
+    // What a step's end found: the lowest storage index in a faulty state (-1: none), and the
+    // largest distance a particle moved in the step (m).
+    struct StepCheck {
+        std::ptrdiff_t first_fault = -1;
+        Real moved = 0.0;
+    };
+    StepCheck symplectic_step(Real dt);
+    StepCheck verlet_step(Real dt);
+    template <class Update>
+    StepCheck update_particles(Real dt, Real t, Update&& update);
+    std::vector<Pose<Dim>> body_poses(Real t) const;
+    void pose_particle(std::ptrdiff_t i, const std::vector<Pose<Dim>>& poses);
     void move_bodies(Real t);
     void finish_update(std::ptrdiff_t i);
     void wrap_periodic();
-    void reflect_at_symmetry_plane();
+    void reflect_particle(std::ptrdiff_t i);
     void record_body_forces(Real t);
     void sample(bool force);
     void restore_start_state();
-    void apply_shifting(Real dt);
+    void shift_particle(std::ptrdiff_t i, Real dt);
     void update_open_boundaries();
     void extrapolate_buffers();
 
@@ -143,6 +153,7 @@ private:
     ParticleSet<Dim> ps_;
     std::vector<Body<Dim>> bodies_;
     TaitEOS eos_;
+    StateLimits<Dim> state_limits_;
     InteractionParams<Dim> params_;
     InteractionFn<Dim> interaction_ = nullptr;
     InteractionFn<Dim> gather_interaction_ = nullptr;  // interaction_forms_difference only

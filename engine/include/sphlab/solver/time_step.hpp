@@ -18,15 +18,13 @@ struct TimeStepLimit {
 };
 
 // dt = xi min(dt_1, dt_2) (Eq. 2.40), with dt_1 = min_k sqrt(h/|f_k|) over fluid particles and
-// dt_2 = min_k h/(c_s + h max_l u_kl.x_kl/(r^2+eta^2)) over all particles.
+// dt_2 = min_k h/(c_s + h max_l u_kl.x_kl/(r^2+eta^2)) over all particles, from the maxima the
+// last interaction pass recorded.
 template <int Dim>
 TimeStepLimit compute_time_step(const ParticleSet<Dim>& ps, Real h, Real sound_speed, Real courant, Real nu) {
-    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps.size());
-    Real max_acc2 = 0.0;
+    // Both maxima were taken by the interaction pass.
+    const Real max_acc2 = ps.max_fluid_acceleration_squared;
     const Real max_visc = ps.max_viscous_rate;
-#pragma omp parallel for schedule(static) reduction(max : max_acc2)
-    for (std::ptrdiff_t i = 0; i < n; ++i)
-        if (is_fluid(ps.kind[i])) max_acc2 = std::max(max_acc2, ps.acceleration[i].squaredNorm());
     TimeStepLimit lim;
     const Real inf = std::numeric_limits<Real>::infinity();
     lim.dt_force = max_acc2 > 0.0 ? std::sqrt(h / std::sqrt(max_acc2)) : inf;
