@@ -272,22 +272,6 @@ def check_colouring(points: np.ndarray, lower, upper, periodic, support: float) 
             writers.setdefault(c, set()).add(t)
         shared = {c: w for c, w in writers.items() if len(w) > 1}
         assert not shared, f"colour {q}: cells written from several tiles of the colour, e.g. {list(shared.items())[:3]}"
-    # The dataflow schedule (tile_dataflow.hpp): any two tiles that write to one cell must be
-    # ordered, the one of the lower colour a predecessor of the other; a predecessor is always of
-    # a lower colour, and comes earlier in the claim order.
-    start, before = np.asarray(out["predecessor_start"]), np.asarray(out["predecessor"])
-    tile_colour = np.asarray(out["tile_colour"])
-    predecessors = [set(before[start[k]:start[k + 1]].tolist()) for k in range(len(tile_colour))]
-    for k, ps in enumerate(predecessors):
-        assert all(p < k and tile_colour[p] < tile_colour[k] for p in ps), f"tile {k}: predecessors {sorted(ps)}"
-    writers_of: dict[int, set[int]] = {}
-    for t, c in zip(tile.tolist(), cell.tolist()):
-        writers_of.setdefault(c, set()).add(t)
-    for c, w in writers_of.items():
-        for a in w:
-            for b in w:
-                if tile_colour[a] < tile_colour[b]:
-                    assert a in predecessors[b], f"cell {c}: tiles {a} and {b} both write to it, {a} is not before {b}"
     return int(out["colour_count"])
 
 

@@ -133,9 +133,7 @@ Real grid_skin(const Vec<Dim>& lower, const Vec<Dim>& upper, const std::array<bo
 // The half stencil's coloured tiles (colour_tiles.hpp) as a half-pair pass walks them: per tile
 // its colour, per point its tile, and per visited pair the colour, the tile the stencil starts
 // from and the cell of the neighbour (and of the point itself), so a test can check that the
-// tiles of one colour write to disjoint cells and that every point is walked once; and per tile
-// its predecessors (tile_dataflow.hpp), so it can check that any two tiles writing to one cell are
-// ordered.
+// tiles of one colour write to disjoint cells and that every point is walked once.
 template <int Dim>
 py::dict colouring(const py::array_t<Real, py::array::c_style | py::array::forcecast>& points, const Vec<Dim>& lower,
                    const Vec<Dim>& upper, const std::array<bool, Dim>& periodic, Real support) {
@@ -166,13 +164,6 @@ py::dict colouring(const py::array_t<Real, py::array::c_style | py::array::force
                 });
             });
         }
-    // Predecessors in the numbering above (a tile's position in the colour order).
-    std::vector<std::int64_t> position(tiles.tile_count()), predecessor_start{0}, predecessor;
-    for (std::size_t k = 0; k < tiles.tile_count(); ++k) position[tiles.tile(k)] = static_cast<std::int64_t>(k);
-    for (std::size_t k = 0; k < tiles.tile_count(); ++k) {
-        for (const std::uint32_t before : tiles.predecessors(tiles.tile(k))) predecessor.push_back(position[before]);
-        predecessor_start.push_back(static_cast<std::int64_t>(predecessor.size()));
-    }
     auto arr = [](const std::vector<std::int64_t>& v) {
         return copy_reshaped(v, {static_cast<py::ssize_t>(v.size())});
     };
@@ -184,8 +175,6 @@ py::dict colouring(const py::array_t<Real, py::array::c_style | py::array::force
     out["write_colour"] = arr(pair_colour);
     out["write_tile"] = arr(pair_tile);
     out["write_cell"] = arr(pair_cell);
-    out["predecessor_start"] = arr(predecessor_start);
-    out["predecessor"] = arr(predecessor);
     return out;
 }
 #endif

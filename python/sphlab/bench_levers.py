@@ -133,8 +133,10 @@ VARIANTS: dict[str, Variant] = {
                                             "rho0 (1 -/+ limit), instead of dividing rho by rho0 for every particle "
                                             "(commit b06784f; the division was a third of that check's profile "
                                             "samples, the check 2.8 % of the run)", commit="b06784f"),
-    "colour_barriers": Variant("i", "the half-pair pass runs its tile colours one after the other with a barrier "
-                                    "after each, instead of as a dataflow", "-DSPHLAB_TILE_DATAFLOW=0"),
+    "tile_dataflow": Variant("i", "the half-pair pass's tiles as a dataflow (commit 7e0554b): each tile starts once "
+                                  "its lower-colour neighbours are done, no barrier between the colours (not kept: no "
+                                  "gain, and it collapses beside another busy process on small scenes)",
+                             commit="7e0554b"),
     "separate_step_passes": Variant("i", "the engine before the step's end was one pass (commit 50b35bd): the "
                                          "integrator's update, the state check, shifting, body poses and the "
                                          "time step's acceleration maximum each ran a pass over the particles of its "

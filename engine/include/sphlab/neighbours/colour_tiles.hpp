@@ -5,10 +5,6 @@
 // after colour: no two threads write to one point, and every point receives its terms in the
 // same order on any number of threads. Tiles of a few cells keep a thread's points together in
 // memory (the rows of a tile are contiguous ranges of the cell-ordered storage).
-// Each tile also lists its predecessors: the tiles of a lower colour that may write to a point it
-// writes to (its neighbours in the tile grid). A pass that starts a tile once its predecessors are
-// done (tile_dataflow.hpp) gives every point its terms in the colour-by-colour order without a
-// barrier between colours.
 #pragma once
 
 #include <algorithm>
@@ -55,7 +51,6 @@ public:
         ranges_.clear();
         tile_first_range_.clear();
         tile_colour_.clear();
-        std::vector<std::int64_t> stored(tile_total, -1);  // per tile of the grid, its index or -1 (empty)
         std::array<int, Dim> t{};
         for (std::size_t tile = 0; tile < tile_total; ++tile) {
             std::array<int, Dim> lo{}, hi{};  // the tile's cells, inclusive
@@ -68,7 +63,6 @@ public:
             const std::size_t first = ranges_.size();
             add_rows(cells, cell_start, lo, hi);
             if (ranges_.size() > first) {
-                stored[tile] = static_cast<std::int64_t>(tile_colour_.size());
                 tile_first_range_.push_back(static_cast<std::uint32_t>(first));
                 tile_colour_.push_back(static_cast<std::uint32_t>(q));
             }
@@ -83,25 +77,12 @@ public:
         std::vector<std::uint32_t>& cursor = scratch_;
         cursor.assign(colour_start_.begin(), colour_start_.end() - 1);
         for (std::size_t k = 0; k < tile_colour_.size(); ++k) order_[cursor[tile_colour_[k]]++] = static_cast<std::uint32_t>(k);
-        link_predecessors(count, periodic, stored);
     }
 
     std::size_t colour_count() const { return colour_start_.empty() ? 0 : colour_start_.size() - 1; }
     // The tiles of colour q are tile(colour_begin(q)) .. tile(colour_begin(q + 1) - 1).
     std::size_t colour_begin(std::size_t q) const { return colour_start_[q]; }
     std::uint32_t tile(std::size_t k) const { return order_[k]; }
-    std::size_t tile_count() const { return order_.size(); }
-
-    // The tiles of a lower colour that may write to a point this tile writes to.
-    struct Tiles {
-        const std::uint32_t* first;
-        const std::uint32_t* last;
-        const std::uint32_t* begin() const { return first; }
-        const std::uint32_t* end() const { return last; }
-    };
-    Tiles predecessors(std::uint32_t tile) const {
-        return {predecessor_.data() + predecessor_start_[tile], predecessor_.data() + predecessor_start_[tile + 1]};
-    }
 
     // Calls f(k) for the stored points k of a tile, in storage order.
     template <class F>
@@ -134,46 +115,6 @@ private:
         return std::max(base, long_edge_x * reach);
     }
 
-    // A tile writes to its own points and to those its half stencil reaches: at most R cells into
-    // the next tile along each axis (and the one before, but the slowest). Tiles are at least 2R
-    // long (R along the slowest axis), so two tiles write to one point only where they are
-    // neighbours in the tile grid, diagonals included (across a periodic face too); every such
-    // pair differs in colour, and the one of the lower colour is the other's predecessor.
-    void link_predecessors(const std::array<int, Dim>& count, const std::array<bool, Dim>& periodic,
-                           const std::vector<std::int64_t>& stored) {
-        predecessor_start_.assign(1, 0);
-        predecessor_.clear();
-        std::array<int, Dim> t{};
-        for (std::size_t tile = 0; tile < stored.size(); ++tile) {
-            if (stored[tile] >= 0) {
-                const std::size_t first = predecessor_.size();
-                const std::uint32_t colour = tile_colour_[static_cast<std::size_t>(stored[tile])];
-                for (int offset = 0; offset < ipow3(Dim); ++offset) {  // the 3^Dim offsets in {-1, 0, 1}^Dim
-                    std::size_t lin = 0;
-                    bool inside = true;
-                    for (int a = Dim - 1, code = offset; a >= 0; --a) {
-                        int c = t[a] + (code / ipow3(a)) % 3 - 1;
-                        code %= ipow3(a);
-                        if (c < 0 || c >= count[a]) {
-                            if (!periodic[a]) inside = false;
-                            c = (c + count[a]) % count[a];
-                        }
-                        lin = lin * static_cast<std::size_t>(count[a]) + static_cast<std::size_t>(c);
-                    }
-                    if (!inside || stored[lin] < 0) continue;
-                    const auto other = static_cast<std::uint32_t>(stored[lin]);
-                    if (tile_colour_[other] >= colour) continue;  // itself, or it waits for this one
-                    if (std::find(predecessor_.begin() + static_cast<std::ptrdiff_t>(first), predecessor_.end(), other) ==
-                        predecessor_.end())
-                        predecessor_.push_back(other);  // (a wrapped offset can meet a tile twice)
-                }
-                predecessor_start_.push_back(static_cast<std::uint32_t>(predecessor_.size()));
-            }
-            for (int a = 0; a < Dim && ++t[a] == count[a]; ++a) t[a] = 0;  // x fastest, as in build
-        }
-    }
-    static constexpr int ipow3(int k) { return k == 0 ? 1 : 3 * ipow3(k - 1); }
-
     // One contiguous range of stored points per row of cells along x (rows with none skipped).
     void add_rows(const std::array<int, Dim>& cells, const std::vector<std::uint32_t>& cell_start,
                   const std::array<int, Dim>& lo, const std::array<int, Dim>& hi) {
@@ -198,7 +139,6 @@ private:
     std::vector<std::uint32_t> tile_first_range_;       // per non-empty tile, into ranges_ (+ end)
     std::vector<std::uint32_t> tile_colour_;            // per non-empty tile
     std::vector<std::uint32_t> colour_start_, order_, scratch_;
-    std::vector<std::uint32_t> predecessor_start_, predecessor_;  // per non-empty tile (+ end), into predecessor_
 };
 
 }  // namespace sphlab

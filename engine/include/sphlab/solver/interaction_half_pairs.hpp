@@ -5,7 +5,7 @@
 // in coloured tiles (colour_tiles.hpp): the tiles of one colour write to disjoint particles, so
 // the threads never write to the same particle at once, and every particle receives its terms in
 // the same order on any number of threads: results do not depend on the thread count, bitwise, as
-// with the gather loop. The colours run as a dataflow (tile_dataflow.hpp): no barrier between them.
+// with the gather loop.
 // Scope: fluid, fixed and moving walls and bodies, open-boundary buffers and walls at an outlet
 // (their one-sided rules, as the gather loop states them, applied to each end of a pair); no,
 // artificial, laminar or laminar + SPS viscosity (the strain rate summed from both ends of a
@@ -24,7 +24,6 @@
 #include "sphlab/core/vector_isa.hpp"
 #include "sphlab/neighbours/half_pair_list.hpp"
 #include "sphlab/neighbours/mirror_pair_list.hpp"
-#include "sphlab/neighbours/tile_dataflow.hpp"
 #include "sphlab/solver/half_pair_batch.hpp"
 #include "sphlab/solver/interaction.hpp"
 
@@ -330,10 +329,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     };
 
     Real max_visc = 0.0, max_acc2 = 0.0;
-    static thread_local TileDataflow this_threads_dataflow;
-    TileDataflow& dataflow = this_threads_dataflow;  // the caller's, also in the parallel region
-    dataflow.begin(tiles.tile_count());
-#pragma omp parallel reduction(max : max_visc)
+#pragma omp parallel
     {
 #pragma omp for schedule(static)
         for (std::ptrdiff_t i = 0; i < n; ++i) {
@@ -341,17 +337,12 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
             std::fill(sum + i * W, sum + (i + 1) * W, 0.0);
             if (cut) cut[i] = is_cut_wall(kind[i], pos[i], prm);
         }
-#if SPHLAB_TILE_DATAFLOW
-        dataflow.run(tiles, [&](std::uint32_t tile) { max_visc = std::max(max_visc, run_flattened(tile_pairs, tile)); });
-#pragma omp barrier
-#else
         for (std::size_t q = 0; q < tiles.colour_count(); ++q) {
             const std::ptrdiff_t first = tiles.colour_begin(q), last = tiles.colour_begin(q + 1);
-#pragma omp for schedule(dynamic, 1)
+#pragma omp for schedule(dynamic, 1) reduction(max : max_visc)
             for (std::ptrdiff_t t = first; t < last; ++t)
                 max_visc = std::max(max_visc, run_flattened(tile_pairs, tiles.tile(t)));
         }
-#endif
 #pragma omp for schedule(static) reduction(max : max_acc2)
         for (std::ptrdiff_t i = 0; i < n; ++i) {
             const Real* sum_i = sum + i * W;
