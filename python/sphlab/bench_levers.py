@@ -133,6 +133,9 @@ VARIANTS: dict[str, Variant] = {
                                             "rho0 (1 -/+ limit), instead of dividing rho by rho0 for every particle "
                                             "(commit b06784f; the division was a third of that check's profile "
                                             "samples, the check 2.8 % of the run)", commit="b06784f"),
+    "sums_zeroed_by_setup": Variant("i", "the engine before the pass's last loop zeroed the sums it reads (commit "
+                                         "5e0d48b): the pass's set-up loop zeroed every particle's sums, one more "
+                                         "write stream over all particles", commit="5e0d48b"),
     "tile_dataflow": Variant("i", "the half-pair pass's tiles as a dataflow (commit 7e0554b): each tile starts once "
                                   "its lower-colour neighbours are done, no barrier between the colours (not kept: no "
                                   "gain, and it collapses beside another busy process on small scenes)",

@@ -138,6 +138,9 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
         mirror_prm.hydrostatic_density_gradient[mirror_axis] = -prm.hydrostatic_density_gradient[mirror_axis];
     }
     p_over_rho2.resize(ps.size());
+    // The sums are zero between passes: a new entry is zero, and the pass's last loop zeroes
+    // each particle's as it reads them (while they are in cache; zeroing them here would be one
+    // more write stream over all particles).
     sums.resize(ps.size() * W);
     if (!prm.wall_cuts.empty()) wall_cut.resize(ps.size());
     Real* pr2 = p_over_rho2.data();
@@ -334,7 +337,6 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
 #pragma omp for schedule(static)
         for (std::ptrdiff_t i = 0; i < n; ++i) {
             pr2[i] = pressure[i] / (rho[i] * rho[i]);
-            std::fill(sum + i * W, sum + (i + 1) * W, 0.0);
             if (cut) cut[i] = is_cut_wall(kind[i], pos[i], prm);
         }
         for (std::size_t q = 0; q < tiles.colour_count(); ++q) {
@@ -345,7 +347,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
         }
 #pragma omp for schedule(static) reduction(max : max_acc2)
         for (std::ptrdiff_t i = 0; i < n; ++i) {
-            const Real* sum_i = sum + i * W;
+            Real* sum_i = sum + i * W;
             Vec<Dim> acc;
             for (int d = 0; d < Dim; ++d) acc[d] = sum_i[ACC + d];
             if (is_fluid(kind[i])) {
@@ -367,6 +369,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
                                                                                       prm.sps_blin_dx2, ps.density[i])
                                                           : SymTensor<Dim>::Zero();
             }
+            std::fill(sum_i, sum_i + W, 0.0);  // ready for the next pass
         }
     }
     ps.max_viscous_rate = max_visc;
