@@ -87,7 +87,7 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
     for (std::size_t i = 0; i < n; ++i) {
         require(ps_.kind[i] <= 4, "kind", "particle kind must be fluid, fixed_boundary, moving_boundary, inflow or outflow");
         require(!is_buffer(ps_.kind[i]) || ps_.body_id[i] < 0, "body_id", "an inflow/outflow particle cannot belong to a body");
-        if (is_buffer(ps_.kind[i])) params_.open_boundaries = true;  // (buffers without a zone: the gather rules still hold)
+        if (is_buffer(ps_.kind[i])) params_.open_boundaries = true;  // (buffers given without a zone keep their one-sided pair rules)
         require(ps_.body_id[i] < static_cast<std::int32_t>(bodies_.size()), "body_id", "refers to a missing body");
         require(ps_.kind[i] != static_cast<std::uint8_t>(ParticleKind::moving_boundary) || ps_.body_id[i] >= 0,
                 "body_id", "a moving boundary particle must belong to a body");
