@@ -8,6 +8,7 @@
 #include <sstream>
 #include <type_traits>
 
+#include "sphlab/core/parallel.hpp"
 #include "sphlab/equations/shifting.hpp"
 #include "sphlab/kernels/cubic_spline.hpp"
 #include "sphlab/kernels/wendland.hpp"
@@ -389,7 +390,7 @@ void Simulation<Dim>::wrap_periodic() {
     for (int a = 0; a < Dim; ++a) {
         if (!config_.periodic[a]) continue;
         const Real lo = config_.domain_lower[a], hi = config_.domain_upper[a], L = hi - lo;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for SPHLAB_PARTICLE_SCHEDULE
         for (std::ptrdiff_t i = 0; i < n; ++i) {
             Real& x = ps_.position[i][a];
             if (x < lo) x += L;
@@ -434,7 +435,7 @@ typename Simulation<Dim>::StepCheck Simulation<Dim>::update_particles(Real dt, R
         // memory, it would read again after every store to a particle's double).
         auto update_i = update;
         const StateLimits<Dim> limits = state_limits_;
-#pragma omp for schedule(static)
+#pragma omp for SPHLAB_PARTICLE_SCHEDULE
         for (std::ptrdiff_t i = 0; i < n; ++i) {
             update_i(i);
             if (shifting) shift_particle(i, dt);
@@ -456,7 +457,7 @@ typename Simulation<Dim>::StepCheck Simulation<Dim>::symplectic_step(Real dt) {
     // moved (one pass).
     const std::vector<Pose<Dim>> mid_poses = body_poses(time_ + half);
     Real d2 = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : d2)
+#pragma omp parallel for SPHLAB_PARTICLE_SCHEDULE reduction(max : d2)
     for (std::ptrdiff_t i = 0; i < n; ++i) {
         ps_.position_start[i] = ps_.position[i];
         ps_.velocity_start[i] = ps_.velocity[i];
@@ -572,7 +573,7 @@ void Simulation<Dim>::move_bodies(Real t) {
     const std::vector<Pose<Dim>> poses = body_poses(t);
     if (poses.empty()) return;
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(ps_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for SPHLAB_PARTICLE_SCHEDULE
     for (std::ptrdiff_t i = 0; i < n; ++i) pose_particle(i, poses);
 }
 

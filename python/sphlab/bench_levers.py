@@ -145,6 +145,12 @@ VARIANTS: dict[str, Variant] = {
                                          "time step's acceleration maximum each ran a pass over the particles of its "
                                          "own, and every interaction pass scanned the kinds for open-boundary buffers",
                                     commit="50b35bd"),
+    "particle_chunks_1024": Variant("i", "the step's per-particle loops (interaction set-up and write-back, update, "
+                                         "sort permutation) handed out in chunks of 1024 particles "
+                                         "(schedule(dynamic, 1024)) instead of equal halves: a thread the host puts "
+                                         "aside no longer holds up the loop's end", "-DSPHLAB_PARTICLE_CHUNK=1024"),
+    "particle_chunks_4096": Variant("i", "as particle_chunks_1024, chunks of 4096 particles",
+                                    "-DSPHLAB_PARTICLE_CHUNK=4096"),
     "unpadded_sums": Variant("d", "each particle's sums in the half-pair loop unpadded (24 bytes in 2-D, where the "
                                   "default pads them to 32 so that none straddles two cache lines)",
                              "-DSPHLAB_PAD_SUMS=0"),

@@ -6,6 +6,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "sphlab/core/parallel.hpp"
 #include "sphlab/core/types.hpp"
 
 namespace sphlab {
@@ -142,16 +143,16 @@ struct ParticleSet {
             using T = typename std::decay_t<decltype(a)>::value_type;
             if constexpr (has_own_scratch<T>) {
                 auto& tmp = scratch(a);
-#pragma omp for schedule(static)
+#pragma omp for SPHLAB_PARTICLE_SCHEDULE
                 for (std::ptrdiff_t k = 0; k < n; ++k) tmp[k] = a[order[k]];
 #pragma omp single
                 a.swap(tmp);  // (the barrier after it: the next array of this type reuses tmp)
             } else {
                 static_assert(sizeof(T) <= sizeof(Vec<Dim>) && std::is_trivially_copyable_v<T>);
                 T* tmp = reinterpret_cast<T*>(scratch_vec_.data());
-#pragma omp for schedule(static)
+#pragma omp for SPHLAB_PARTICLE_SCHEDULE
                 for (std::ptrdiff_t k = 0; k < n; ++k) tmp[k] = a[order[k]];
-#pragma omp for schedule(static)
+#pragma omp for SPHLAB_PARTICLE_SCHEDULE
                 for (std::ptrdiff_t k = 0; k < n; ++k) a[k] = tmp[k];
             }
         });

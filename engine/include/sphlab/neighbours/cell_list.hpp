@@ -32,6 +32,7 @@
 #include <string>
 #include <vector>
 
+#include "sphlab/core/parallel.hpp"
 #include "sphlab/core/types.hpp"
 #include "sphlab/neighbours/colour_tiles.hpp"
 
@@ -144,7 +145,7 @@ public:
         const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(points.size());
         sort_id_ = next_sort_id();
         keys_.resize(points.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for SPHLAB_PARTICLE_SCHEDULE
         for (std::ptrdiff_t i = 0; i < n; ++i) keys_[i] = static_cast<std::uint32_t>(grid_.cell_of(points[i]));
         std::fill(cell_start_.begin(), cell_start_.end(), 0u);
         for (std::ptrdiff_t i = 0; i < n; ++i) ++cell_start_[keys_[i] + 1];

@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "sphlab/core/parallel.hpp"
 #include "sphlab/core/particles.hpp"
 #include "sphlab/equations/continuity.hpp"
 #include "sphlab/equations/momentum.hpp"
@@ -124,7 +125,7 @@ void compute_interactions(ParticleSet<Dim>& ps, const CellList<Dim>& cells, cons
     static thread_local std::vector<Real> p_over_rho2;
     p_over_rho2.resize(ps.size());
     Real* pr2 = p_over_rho2.data();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for SPHLAB_PARTICLE_SCHEDULE
     for (std::ptrdiff_t i = 0; i < n; ++i) pr2[i] = pressure[i] / (rho[i] * rho[i]);
 
     Real max_visc = 0.0, max_acc2 = 0.0;

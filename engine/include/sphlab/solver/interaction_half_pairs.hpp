@@ -334,7 +334,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     Real max_visc = 0.0, max_acc2 = 0.0;
 #pragma omp parallel
     {
-#pragma omp for schedule(static)
+#pragma omp for SPHLAB_PARTICLE_SCHEDULE
         for (std::ptrdiff_t i = 0; i < n; ++i) {
             pr2[i] = pressure[i] / (rho[i] * rho[i]);
             if (cut) cut[i] = is_cut_wall(kind[i], pos[i], prm);
@@ -345,7 +345,7 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
             for (std::ptrdiff_t t = first; t < last; ++t)
                 max_visc = std::max(max_visc, run_flattened(tile_pairs, tiles.tile(t)));
         }
-#pragma omp for schedule(static) reduction(max : max_acc2)
+#pragma omp for SPHLAB_PARTICLE_SCHEDULE reduction(max : max_acc2)
         for (std::ptrdiff_t i = 0; i < n; ++i) {
             Real* sum_i = sum + i * W;
             Vec<Dim> acc;
