@@ -124,3 +124,31 @@ def test_copies_need_one_thread_each():
     scene = bench.dambreak_scene(4, "verlet")
     with pytest.raises(ValueError, match="threads must be 1"):
         bench.time_case(scene, 2, 2, 1, copies=2)
+
+
+def test_interleaved_full_runs_take_the_steps_of_an_uninterrupted_run():
+    """Runs advanced in turn, a part of the end time each (as the DualSPHysics case times its thread
+    counts and the ceiling's copies), take the steps of one run straight to the end time: a part's
+    last step is not cut short."""
+    import dataclasses
+
+    from sphlab.bench_timing import time_full_runs_interleaved
+    from sphlab.engine import build_simulation
+
+    scene = dataclasses.replace(bench.dambreak_scene(bench.nearest(bench.dambreak_count, 2e3), "verlet"),
+                                end_time=0.02)
+    alone = build_simulation(scene, 1).simulation
+    alone.advance(scene.end_time)
+    recs = time_full_runs_interleaved(scene, {"1": (1, 1), "2": (2, 1), "copies": (1, 2)}, rounds=7)
+    assert alone.step > 20
+    for key, threads in (("1", 1), ("2", 2), ("copies", 2)):
+        r = recs[key]
+        assert r["steps"] == alone.step, key
+        assert r["threads"] == threads and r["simulated_time"] == scene.end_time
+        assert r["wall_time"] > 0 and 0 < r["cpu_share"] <= 1.5
+    assert recs["copies"]["copies"] == 2
+    # both copies' particle-steps count in the throughput
+    assert math.isclose(recs["copies"]["particle_steps_per_s"],
+                        2 * recs["copies"]["particles"] * alone.step / recs["copies"]["wall_time"])
+    with pytest.raises(ValueError, match="1-thread"):
+        time_full_runs_interleaved(scene, {"bad": (2, 2)}, rounds=2)

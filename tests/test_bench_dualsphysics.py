@@ -1,20 +1,23 @@
-"""The matched DualSPHysics case of ``python -m sphlab.bench --case dualsphysics``: its scene
-(particle count, physics settings) and the code path of a coarse quick run, not its timings."""
+"""The matched DualSPHysics case of ``python -m sphlab.bench --case dualsphysics``
+(:mod:`sphlab.bench_dualsphysics`): its scene (particle count, physics settings), the code path of
+a coarse quick run, quiet and beside an intermittent load, not its timings."""
 
 from __future__ import annotations
 
 import json
 import math
+import os
+import time
 
 import pytest
 
-from sphlab import bench
+from sphlab import bench, bench_dualsphysics, bench_timing
 from sphlab.scene import ArtificialViscosity
 
 
 @pytest.fixture(scope="module")
 def scene():
-    return bench.dualsphysics_scene()
+    return bench_dualsphysics.dualsphysics_scene()
 
 
 def test_particle_count_matches_dualsphysics(scene):
@@ -42,8 +45,8 @@ def test_physics_settings(scene):
 
 def test_walls_cover_the_support(scene):
     """Two wall rows: the third would lie 3 dp from the first fluid row, beyond 2h = 2.83 dp."""
-    assert bench.DUALSPHYSICS_WALL_LAYERS * scene.particle_spacing < 2 * scene.smoothing_length
-    assert (bench.DUALSPHYSICS_WALL_LAYERS + 1) * scene.particle_spacing > 2 * scene.smoothing_length
+    assert bench_dualsphysics.DUALSPHYSICS_WALL_LAYERS * scene.particle_spacing < 2 * scene.smoothing_length
+    assert (bench_dualsphysics.DUALSPHYSICS_WALL_LAYERS + 1) * scene.particle_spacing > 2 * scene.smoothing_length
 
 
 def test_quick_run_writes_report(tmp_path):
@@ -65,3 +68,41 @@ def test_quick_run_writes_report(tmp_path):
     assert math.isclose(two["efficiency_vs_ceiling"], two["speedup"] / two["speedup_ceiling"])
     assert math.isclose(two["speedup_ceiling"], 2 * one["wall_time"] / two["copies_wall_time"])
     assert "CaseDambreakVal2D" in (tmp_path / "bench" / "dualsphysics.md").read_text()
+
+
+def cpu_seconds_of(pid: int) -> float:
+    """User + system CPU time of process ``pid`` so far (/proc/PID/stat)."""
+    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def test_intermittent_burner_takes_its_duty_share_of_a_core():
+    """The burner of --intermittent-load 20,60 burns about a quarter of one core, and is gone after."""
+    with bench_timing.busy_core((20.0, 60.0)) as proc:
+        cpu0, t0 = cpu_seconds_of(proc.pid), time.perf_counter()
+        time.sleep(1.6)
+        share = (cpu_seconds_of(proc.pid) - cpu0) / (time.perf_counter() - t0)
+    assert 0.1 < share < 0.45, share  # 0.25 of a core, with room for a busy host and the clock tick
+    assert proc.poll() is not None
+
+
+def test_intermittent_load_option(tmp_path):
+    for bad in ("5", "a,b", "0,5", "5,-1"):
+        with pytest.raises(SystemExit):
+            bench.main(["--case", "dualsphysics", "--quick", "--intermittent-load", bad, "--out", str(tmp_path)])
+    with pytest.raises(SystemExit):  # the engine cases have no loaded variant
+        bench.main(["--quick", "--intermittent-load", "5,5", "--out", str(tmp_path)])
+    assert bench_dualsphysics.parse_duty("5,5") == (5.0, 5.0)
+    with pytest.raises(ValueError, match="BURN_MS,SLEEP_MS"):
+        bench_dualsphysics.parse_duty("5;5")
+
+
+def test_quick_run_beside_an_intermittent_load(tmp_path):
+    assert bench.main(["--case", "dualsphysics", "--quick", "--intermittent-load", "2,8", "--out", str(tmp_path)]) == 0
+    doc = json.loads((tmp_path / "bench" / "dualsphysics_intermittent.json").read_text())
+    assert doc["intermittent_load_ms"] == [2.0, 8.0]
+    assert json.loads(doc["attrs"]["parameters_json"])["intermittent_load_ms"] == [2.0, 8.0]
+    one, two = doc["records"]
+    assert math.isclose(two["efficiency_vs_ceiling"], two["speedup"] / two["speedup_ceiling"])
+    assert "2 ms of every 10 ms" in (tmp_path / "bench" / "dualsphysics_intermittent.md").read_text()
+    assert not (tmp_path / "bench" / "dualsphysics.json").exists()  # the quiet run's report is left alone

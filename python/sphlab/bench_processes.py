@@ -57,7 +57,7 @@ def timed_scene(spec: dict[str, Any]) -> Any:
     """The scene a timing spec names: ``spec["scene"]`` from :data:`STUDY_SCENES`, else the dam break
     of :mod:`sphlab.bench` (``dim``, ``resolution``, ``inviscid``) or its matched DualSPHysics dam break
     (``"dualsphysics"``), with ``physics`` replaced."""
-    from sphlab import bench, study
+    from sphlab import bench, bench_dualsphysics, study
 
     name = spec.get("scene", "dambreak")
     if name in STUDY_SCENES:
@@ -65,7 +65,7 @@ def timed_scene(spec: dict[str, Any]) -> Any:
         mod = study.load(study_name)
         scene = mod.build(study.parameters(mod, preset[0] if preset else "smoke", overrides))
     elif name == "dualsphysics":  # the matched DualSPHysics dam break of the issue's target (82 001 particles)
-        scene = bench.dualsphysics_scene()
+        scene = bench_dualsphysics.dualsphysics_scene()
     elif name != "dambreak":
         raise ValueError(f"scene {name!r}: expected 'dambreak', 'dualsphysics' or one of {sorted(STUDY_SCENES)}")
     elif spec.get("dim", 2) == 3:

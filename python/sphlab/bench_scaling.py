@@ -24,17 +24,15 @@ import dataclasses
 import json
 import os
 import re
-import subprocess
-import sys
 import time
-from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator, Sequence
+from typing import Any, Sequence
 
 import numpy as np
 import xarray as xr
 
 from sphlab import bench, scenes  # imports sphlab.engine: GOMP_SPINCOUNT is set in this process from here on
+from sphlab.bench_timing import busy_core
 from sphlab.io import write_dataset
 from sphlab.provenance import provenance_attrs
 
@@ -51,7 +49,6 @@ POLICIES: dict[str, tuple[dict[str, str], bool]] = {
     "libgomp_default": ({}, True),                                     # libgomp: spin count 300000
     "passive_env_only": ({"OMP_WAIT_POLICY": "PASSIVE"}, False),       # as a user sets it with sphlab
 }
-BURN = "while True: pass"
 
 
 def scene_for(name: str, target: float) -> Any:
@@ -100,18 +97,6 @@ def linearity(records: list[dict[str, Any]], cost: str = "cost_ns") -> dict[str,
         costs = [r[cost] for r in records if (r["scene"], r["threads"]) == key]
         out[f"{key[0]}/t{key[1]}"] = max(costs) / min(costs)
     return out
-
-
-@contextmanager
-def busy_core() -> Iterator[subprocess.Popen]:
-    """A CPU-burning Python subprocess for the duration of the block."""
-    proc = subprocess.Popen([sys.executable, "-c", BURN])
-    try:
-        time.sleep(0.2)  # let it get scheduled
-        yield proc
-    finally:
-        proc.kill()
-        proc.wait()
 
 
 def idle_cpus(interval: float = 0.25) -> float:

@@ -7,20 +7,43 @@ from __future__ import annotations
 import gc
 import os
 import resource
+import subprocess
+import sys
 import threading
 import time
-from typing import Any, Callable, Sequence
+from contextlib import contextmanager
+from typing import Any, Callable, Iterator, Sequence
 
 from sphlab.engine import build_simulation  # sets GOMP_SPINCOUNT before the engine loads
 from sphlab.scene import Scene
 
 PHASES = ("sort", "interaction", "integration", "probes", "open_boundaries")
+BURN = "while True: pass"
+# burn for b seconds, sleep for s, again and again: a process that takes a core now and then
+DUTY_BURN = ("import time\nb, s = {burn}, {sleep}\nwhile True:\n    t = time.perf_counter()\n"
+             "    while time.perf_counter() - t < b: pass\n    time.sleep(s)\n")
 
 
 def rss_bytes() -> int:
     """Current resident set size of this process."""
     with open("/proc/self/statm") as fh:
         return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+@contextmanager
+def busy_core(duty: tuple[float, float] | None = None) -> Iterator[subprocess.Popen]:
+    """A CPU-burning Python subprocess for the duration of the block: all the time, or with
+    ``duty = (burn_ms, sleep_ms)`` in bursts of burn_ms every burn_ms + sleep_ms, as another
+    process on a shared host does: each burst puts one of a 2-thread run's threads aside for a
+    while, and the other waits for it at the next barrier."""
+    code = BURN if duty is None else DUTY_BURN.format(burn=duty[0] / 1e3, sleep=duty[1] / 1e3)
+    proc = subprocess.Popen([sys.executable, "-c", code])
+    try:
+        time.sleep(0.2)  # let it get scheduled
+        yield proc
+    finally:
+        proc.kill()
+        proc.wait()
 
 
 def run_steps(sim: Any, k: int, guess: float) -> None:
@@ -145,36 +168,49 @@ def cpu_seconds() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def time_full_runs_at_once(scene: Scene, copies: int) -> float:
-    """Wall time of ``copies`` 1-thread simulations of ``scene``, each run from t = 0 to its end
-    time, all at once: what the machine gives that many independent runs (the ceiling for a
-    ``copies``-thread speed-up)."""
+def time_full_runs_interleaved(scene: Scene, variants: dict[str, tuple[int, int]],
+                               rounds: int) -> dict[str, dict[str, Any]]:
+    """Each variant (threads, copies) of ``scene`` run from t = 0 to its end time, all built first
+    and then advanced in turn to the same simulated times, ``rounds`` equal parts of the end time
+    (the first to go rotating), so that the shared host's drift over the minutes of the runs hits
+    them alike: the 2-thread run and the 1-thread copies of its ceiling see the same host. A
+    variant with copies > 1 is that many 1-thread simulations advanced at once (its wall time is
+    that of the last to finish each part). A part's last step may run past its time (it is cut only
+    at the end time), so the runs take the steps an uninterrupted run takes. Records per variant: steps, wall time, phase split, throughput (every copy's), CPU share."""
     gc.collect()
-    sims = [build_simulation(scene, 1).simulation for _ in range(copies)]
-    wall = run_concurrently([lambda s=s: s.advance(scene.end_time) for s in sims])
+    for key, (threads, copies) in variants.items():
+        if copies > 1 and threads != 1:
+            raise ValueError(f"variant {key!r}: copies = {copies} runs 1-thread simulations at once, not {threads}-thread")
+    load = os.getloadavg()[0]
+    sims = {key: [build_simulation(scene, threads).simulation for _ in range(copies)]
+            for key, (threads, copies) in variants.items()}
+    before = {key: s[0].timings() for key, s in sims.items()}
+    wall = dict.fromkeys(variants, 0.0)
+    cpu = dict.fromkeys(variants, 0.0)
+    keys = list(variants)
+    for k in range(1, rounds + 1):
+        t = scene.end_time if k == rounds else scene.end_time * k / rounds
+        for key in keys[k % len(keys):] + keys[:k % len(keys)]:
+            cpu0 = cpu_seconds()
+            if len(sims[key]) == 1:
+                start = time.perf_counter()
+                sims[key][0].advance(t, stop_at=scene.end_time)
+                wall[key] += time.perf_counter() - start
+            else:
+                wall[key] += run_concurrently([lambda s=s: s.advance(t, stop_at=scene.end_time) for s in sims[key]])
+            cpu[key] += cpu_seconds() - cpu0
+    fluid = sum(len(f.points) for f in scene.fluids)
+    records = {}
+    for key, (threads, copies) in variants.items():
+        sim = sims[key][0]
+        after, n, steps, w = sim.timings(), len(sim.fields()["position"]), sim.step, wall[key]
+        records[key] = {
+            "particles": n, "fluid_particles": fluid, "threads": threads * copies, "copies": copies, "steps": steps,
+            "wall_time": w, "phase_time": [after[p] - before[key][p] for p in PHASES],
+            "particle_steps_per_s": copies * n * steps / w, "cost_ns": 1e9 * w / (copies * n * steps),
+            "cost_ns_fluid": 1e9 * w / (copies * fluid * steps), "load_1min": load,
+            "cpu_share": cpu[key] / (w * threads * copies), "simulated_time": scene.end_time}
     sims.clear()
     gc.collect()
-    return wall
+    return records
 
-
-def time_full_run(scene: Scene, threads: int) -> dict[str, Any]:
-    """Build a fresh simulation and time it from t = 0 to the scene's end time (all its steps)."""
-    gc.collect()
-    load = os.getloadavg()[0]
-    sim = build_simulation(scene, threads).simulation
-    before = sim.timings()
-    cpu0 = cpu_seconds()
-    start = time.perf_counter()
-    sim.advance(scene.end_time)
-    wall = time.perf_counter() - start
-    cpu = cpu_seconds() - cpu0
-    after = sim.timings()
-    n, steps = len(sim.fields()["position"]), sim.step
-    del sim
-    gc.collect()
-    fluid = sum(len(f.points) for f in scene.fluids)
-    return {"particles": n, "fluid_particles": fluid, "threads": threads,
-            "steps": steps, "wall_time": wall, "phase_time": [after[p] - before[p] for p in PHASES],
-            "particle_steps_per_s": n * steps / wall, "cost_ns": 1e9 * wall / (n * steps),
-            "cost_ns_fluid": 1e9 * wall / (fluid * steps), "load_1min": load,
-            "cpu_share": cpu / (wall * threads), "simulated_time": scene.end_time}
