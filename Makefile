@@ -8,7 +8,7 @@ SOURCES := $(shell find engine python studies reference_data -type f -not -name 
 PRESET ?= quick
 OUT ?= results
 
-.PHONY: install test study-% study-jet-3d study-lamina-domain bench bench-engine bench-scaling bench-open bench-peers bench-dualsphysics bench-levers bench-accuracy stress figures report sanitize clean
+.PHONY: install test study-% study-jet-3d study-lamina-domain bench bench-engine bench-scaling bench-open bench-peers bench-dualsphysics bench-dualsphysics-busy bench-levers bench-accuracy stress figures report sanitize clean
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -56,6 +56,13 @@ bench-engine: $(STAMP)
 bench-dualsphysics: $(STAMP)
 	$(PY) -m sphlab.bench --case dualsphysics --out $(OUT)
 
+# The same beside a process that burns a core 5 ms of every 10 ms, as another job on a shared host
+# ($(OUT)/bench/dualsphysics_intermittent.{json,md}): the 2-thread efficiency against the ceiling
+# of two 1-thread copies under the same load.
+BUSY_DUTY ?= 5,5
+bench-dualsphysics-busy: $(STAMP)
+	$(PY) -m sphlab.bench --case dualsphysics --intermittent-load $(BUSY_DUTY) --out $(OUT)
+
 # Engine levers one by one: build variants in /tmp/sphlab_levers (~1 min each, reused while the engine
 # is unchanged), then variant/default time ratios from one run ($(OUT)/bench/levers.{json,md}).
 bench-levers: $(STAMP)
@@ -81,7 +88,7 @@ $(PEER_VENV)/.pysph-installed:
 bench-peers: $(STAMP) $(PEER_VENV)/.pysph-installed
 	$(PY) -m sphlab.bench_peers --out $(OUT) --peer-venv $(PEER_VENV)
 
-bench: bench-engine bench-dualsphysics bench-scaling bench-open bench-peers bench-levers
+bench: bench-engine bench-dualsphysics bench-dualsphysics-busy bench-scaling bench-open bench-peers bench-levers
 
 # Stability suite: Courant sweeps, long runs, tension, high Re / impact, parameter extremes
 # ($(OUT)/stress/stress.nc and summary.md).

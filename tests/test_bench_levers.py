@@ -26,6 +26,24 @@ def test_which_variants_build_their_own_engine():
     assert bl.own_build(bl.VARIANTS["no_lto"])  # a CMake definition only
 
 
+def test_the_worker_modules_load_no_engine_on_import():
+    """A variant's worker imports these modules and only then loads its own build of the engine
+    (bench_processes.load_engine): had an import loaded the installed engine first, every variant
+    would time the default build and every ratio would read 1."""
+    import subprocess
+    import sys
+
+    for module in ("sphlab.bench_levers", "sphlab.bench_processes"):
+        code = f"import sys, {module}; print('sphlab._engine' in sys.modules)"
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+        assert out.strip() == "False", module
+
+
+def test_intermittent_load_option_is_checked():
+    with pytest.raises(SystemExit):
+        bl.main(["--variants", "fast_math", "--intermittent-load", "5", "--build-only"])
+
+
 def test_timed_scenes_are_the_dam_break_or_a_study_smoke_scene():
     from sphlab.bench_processes import STUDY_SCENES, timed_scene
 

@@ -24,6 +24,7 @@ interaction loop. Writes ``DIR/bench/levers.{json,md}``. A benchmark, not a test
 from __future__ import annotations
 
 import argparse
+import contextlib
 import hashlib
 import json
 import os
@@ -563,6 +564,43 @@ def state_difference(file: str, reference: str) -> dict[str, float]:
     return out
 
 
+def time_variants(args: argparse.Namespace, names: list[str], ext: dict[str, str], r: int, threads: list[int],
+                  warmup: int) -> tuple[dict[str, dict[str, Any]], dict[str, list[dict[str, Any]]], dict[str, float]]:
+    """The timing part of :func:`main`: every variant, side by side or in repeats (fastest kept);
+    returns the results per variant and thread count, every run, and the default's spread."""
+    runs: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
+    results: dict[str, dict[str, Any]] = {}
+    spread: dict[str, float] = {}
+    if args.side_by_side:
+        specs = {n: {"variant": n, "extension": ext[n], "resolution": r, "inviscid": VARIANTS[n].inviscid,
+                     "scene": args.scene,
+                     "physics": dict(VARIANTS[n].physics), "dim": args.dim, "threads": threads, "warmup": warmup}
+                 for n in names}
+        results, runs = side_by_side_runs(names, specs, threads, args.steps * args.repeats, args.chunk_steps)
+        for n in names:
+            results[n].pop("stderr")
+            print(f"  {n}: " + ", ".join(f"t{t} {results[n][str(t)]['wall_time']:.3f} s" for t in threads), flush=True)
+    else:
+        for rep in range(args.repeats):
+            order = names[rep % len(names):] + names[:rep % len(names)]  # rotate who goes first
+            for n in order:
+                spec = {"mode": "timing", "variant": n, "extension": ext[n], "resolution": r, "scene": args.scene,
+                        "inviscid":
+                        VARIANTS[n].inviscid, "physics": dict(VARIANTS[n].physics), "dim": args.dim, "threads": threads,
+                        "steps": args.steps, "warmup": warmup, "wait": args.wait_idle}
+                res = call_worker(spec)
+                runs[n] += res["timings"]
+                print(f"  repeat {rep + 1} {n}: " + ", ".join(
+                    f"t{x['threads']} {x['wall_time']:.3f} s (idle {x['idle_cpus']:.2f}, CPU share {x['cpu_share']:.2f})"
+                    for x in res["timings"]), flush=True)
+        for n in names:
+            results[n] = {str(t): dict(min((x for x in runs[n] if x["threads"] == t), key=lambda x: x["wall_time"]))
+                          for t in threads}
+        spread = {str(t): max(x["wall_time"] for x in runs["default"] if x["threads"] == t)
+                  / min(x["wall_time"] for x in runs["default"] if x["threads"] == t) for t in threads}
+    return results, runs, spread
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point; returns the exit status."""
     ap = argparse.ArgumentParser(prog="python -m sphlab.bench_levers", description=__doc__.splitlines()[0])
@@ -590,7 +628,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--accuracy-only", action="store_true",
                     help="build, run the (untimed, cached) results checks and stop")
     ap.add_argument("--vec-report", action="store_true", help="add the -fopt-info-vec-missed summary (lever g)")
+    ap.add_argument("--intermittent-load", default=None, metavar="BURN_MS,SLEEP_MS",
+                    help="time the variants beside a process that burns a core for BURN_MS every BURN_MS + SLEEP_MS "
+                         "(a busy shared host), e.g. 5,5; use with --wait-idle 0")
     args = ap.parse_args(argv)
+    # Not at the top: they load the installed engine, and the variants' workers import this module
+    # before they load their own.
+    from sphlab.bench_dualsphysics import parse_duty
+    from sphlab.bench_timing import busy_core
+
+    try:
+        duty = parse_duty(args.intermittent_load)
+    except ValueError as e:
+        ap.error(str(e))
     names = ["default"] + [n for n in (args.variants.split(",") if args.variants else VARIANTS) if n != "default"]
     unknown = [n for n in names if n not in VARIANTS]
     if unknown:
@@ -627,36 +677,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     warmup = max(2, args.steps // 10)
     load0 = os.getloadavg()[0]
     print(f"load average at start: {load0:.2f}", flush=True)
-    runs: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
-    results: dict[str, dict[str, Any]] = {}
-    spread: dict[str, float] = {}
-    if args.side_by_side:
-        specs = {n: {"variant": n, "extension": ext[n], "resolution": r, "inviscid": VARIANTS[n].inviscid,
-                     "scene": args.scene,
-                     "physics": dict(VARIANTS[n].physics), "dim": args.dim, "threads": threads, "warmup": warmup}
-                 for n in names}
-        results, runs = side_by_side_runs(names, specs, threads, args.steps * args.repeats, args.chunk_steps)
-        for n in names:
-            results[n].pop("stderr")
-            print(f"  {n}: " + ", ".join(f"t{t} {results[n][str(t)]['wall_time']:.3f} s" for t in threads), flush=True)
-    else:
-        for rep in range(args.repeats):
-            order = names[rep % len(names):] + names[:rep % len(names)]  # rotate who goes first
-            for n in order:
-                spec = {"mode": "timing", "variant": n, "extension": ext[n], "resolution": r, "scene": args.scene,
-                        "inviscid":
-                        VARIANTS[n].inviscid, "physics": dict(VARIANTS[n].physics), "dim": args.dim, "threads": threads,
-                        "steps": args.steps, "warmup": warmup, "wait": args.wait_idle}
-                res = call_worker(spec)
-                runs[n] += res["timings"]
-                print(f"  repeat {rep + 1} {n}: " + ", ".join(
-                    f"t{x['threads']} {x['wall_time']:.3f} s (idle {x['idle_cpus']:.2f}, CPU share {x['cpu_share']:.2f})"
-                    for x in res["timings"]), flush=True)
-        for n in names:
-            results[n] = {str(t): dict(min((x for x in runs[n] if x["threads"] == t), key=lambda x: x["wall_time"]))
-                          for t in threads}
-        spread = {str(t): max(x["wall_time"] for x in runs["default"] if x["threads"] == t)
-                  / min(x["wall_time"] for x in runs["default"] if x["threads"] == t) for t in threads}
+    with busy_core(duty) if duty else contextlib.nullcontext():
+        results, runs, spread = time_variants(args, names, ext, r, threads, warmup)
     for n in names:
         for t in threads:
             results[n][str(t)]["ratio"] = results[n][str(t)]["wall_time"] / results["default"][str(t)]["wall_time"]
@@ -668,7 +690,7 @@ def main(argv: Sequence[str] | None = None) -> int:
               "flags": {n: VARIANTS[n].flags for n in names},
               "commits": {n: VARIANTS[n].commit for n in names if VARIANTS[n].commit}, "machine": bench.machine_info(),
               "load_start": load0, "load_end": os.getloadavg()[0], "git_commit": git_commit(),
-              "default_spread": spread}
+              "default_spread": spread, "intermittent_load_ms": list(duty) if duty else None}
     if args.vec_report:
         report["vec_report"] = vec_report(args.scratch / "default" / "build", args.out / "bench" / "vec_report.txt")
     bench_dir = args.out / "bench"
