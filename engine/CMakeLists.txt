@@ -43,6 +43,7 @@ pybind11_add_module(_engine
   src/dispatch_2d.cpp
   src/dispatch_3d.cpp
   src/simulation.cpp
+  src/simulation_sampling.cpp
   src/open_boundaries.cpp)
 target_include_directories(_engine PRIVATE include)
 target_link_libraries(_engine PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX)

@@ -2,15 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
+
+#include "sphlab/core/require.hpp"
 
 namespace sphlab {
 
 namespace {
-
-void require(bool ok, const std::string& field, const std::string& what) {
-    if (!ok) throw std::invalid_argument(field + ": " + what);
-}
 
 enum Action : std::uint8_t { none = 0, inflow_to_fluid, erase, fluid_to_outflow, outflow_to_fluid };
 
