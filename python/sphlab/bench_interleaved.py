@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from sphlab import bench, bench_peers
-from sphlab.bench_levers import VARIANTS
+from sphlab.bench_lever_variants import VARIANTS
 from sphlab.bench_processes import with_physics
 from sphlab.bench_timing import run_concurrently
 from sphlab.engine import build_simulation
