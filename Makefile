@@ -8,7 +8,7 @@ SOURCES := $(shell find engine python studies reference_data -type f -not -name 
 PRESET ?= quick
 OUT ?= results
 
-.PHONY: install test study-% study-jet-3d study-lamina-domain bench bench-engine bench-scaling bench-open bench-peers bench-dualsphysics bench-dualsphysics-busy bench-levers bench-accuracy stress figures report sanitize clean
+.PHONY: install test study-% study-jet-3d study-lamina-domain bench bench-engine bench-scaling bench-policies bench-open bench-peers bench-dualsphysics bench-dualsphysics-busy bench-levers bench-accuracy stress figures report sanitize clean
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -72,6 +72,12 @@ bench-levers: $(STAMP)
 bench-scaling: $(STAMP)
 	$(PY) -m sphlab.bench_scaling --out $(OUT)
 
+# The matched DualSPHysics case's 2-thread speed-up under every OpenMP wait policy, side by side, in
+# POLICY_ROUNDS rounds: how each holds as the shared host's state changes ($(OUT)/bench/policy_rounds.{json,md}).
+POLICY_ROUNDS ?= 5
+bench-policies: $(STAMP)
+	$(PY) -m sphlab.bench_scaling --policy-rounds $(POLICY_ROUNDS) --out $(OUT)
+
 # Open-boundary bookkeeping share of the step time at 1e4 and 1e5 particles, against a periodic box
 # of the same particles ($(OUT)/bench/open_boundaries.{json,md}; thesis Table 6.2).
 bench-open: $(STAMP)
@@ -88,7 +94,7 @@ $(PEER_VENV)/.pysph-installed:
 bench-peers: $(STAMP) $(PEER_VENV)/.pysph-installed
 	$(PY) -m sphlab.bench_peers --out $(OUT) --peer-venv $(PEER_VENV)
 
-bench: bench-engine bench-dualsphysics bench-dualsphysics-busy bench-scaling bench-open bench-peers bench-levers
+bench: bench-engine bench-dualsphysics bench-dualsphysics-busy bench-scaling bench-policies bench-open bench-peers bench-levers
 
 # Stability suite: Courant sweeps, long runs, tension, high Re / impact, parameter extremes
 # ($(OUT)/stress/stress.nc and summary.md).

@@ -136,6 +136,7 @@ def test_scaling_quick_controls_the_wait_policy(scaling_quick):
     assert spin["passive"] == 0
     assert spin["libgomp_default"] > 10000  # libgomp's own default (300000)
     assert spin["passive_env_only"] == 0  # an explicit OMP_WAIT_POLICY is respected (no spin-count default)
+    assert spin["active"] > 1e9  # OMP_WAIT_POLICY=ACTIVE: a waiting thread never sleeps
     assert (ds["policy_slowdown"] > 0).all() and (ds["policy_unloaded_wall_time"] > 0).all()
     assert ((ds["policy_idle_cpus_unloaded"] >= 0) & (ds["policy_idle_cpus_unloaded"] <= os.cpu_count() + 0.01)).all()
 
@@ -149,3 +150,25 @@ def test_spin_survey_sets_each_spin_count(capsys):
         assert r["unloaded_wall_time"] > 0 and r["loaded_wall_time"] > 0 and r["steps"] >= 10
     table = capsys.readouterr().out
     assert "| 0 |" in table and "| 300 |" in table
+
+
+def test_policy_rounds_time_each_policy_at_one_and_two_threads(tmp_path, capsys):
+    """--policy-rounds: each round times every policy's process at 1 and 2 threads and appends
+    its speed-ups to the report, rewritten after every round."""
+    import json
+
+    pol = {"spin_0": ({"GOMP_SPINCOUNT": "0"}, False), "active": ({"OMP_WAIT_POLICY": "ACTIVE"}, False)}
+    rows = bench_scaling.policy_rounds(2, tmp_path, steps=6, chunk_steps=3, policies=pol,
+                                       scene={"resolution": 8, "inviscid": False, "dim": 2})
+    assert len(rows) == 2
+    for row in rows:
+        for name in pol:
+            r = row[name]
+            assert r["wall_1"] > 0 and r["wall_2"] > 0
+            assert r["speedup"] == pytest.approx(r["wall_1"] / r["wall_2"])
+            assert 0 < r["cpu_share_2"] <= 1.2
+    saved = json.loads((tmp_path / "bench" / "policy_rounds.json").read_text())
+    assert saved["policies"] == {n: pol[n][0] for n in pol} and len(saved["rounds"]) == 2
+    table = (tmp_path / "bench" / "policy_rounds.md").read_text()
+    assert sum(line.startswith("| ") for line in table.splitlines()) == 3  # the header and 2 rounds
+    assert "2-thread speed-up" in capsys.readouterr().out

@@ -33,7 +33,7 @@ import xarray as xr
 
 from sphlab import bench, scenes  # imports sphlab.engine: GOMP_SPINCOUNT is set in this process from here on
 from sphlab.bench_timing import busy_core
-from sphlab.io import write_dataset
+from sphlab.io import write_dataset, write_text
 from sphlab.provenance import provenance_attrs
 
 SIZES_2D = (1e4, 3e4, 1e5, 3e5, 1e6)
@@ -48,6 +48,7 @@ POLICIES: dict[str, tuple[dict[str, str], bool]] = {
     "passive": ({"OMP_WAIT_POLICY": "PASSIVE"}, True),                 # libgomp: spin count 0
     "libgomp_default": ({}, True),                                     # libgomp: spin count 300000
     "passive_env_only": ({"OMP_WAIT_POLICY": "PASSIVE"}, False),       # as a user sets it with sphlab
+    "active": ({"OMP_WAIT_POLICY": "ACTIVE"}, False),                  # a user's choice: never sleep
 }
 
 
@@ -187,6 +188,50 @@ def shared_machine(size: float, steps: int, threads: int, repeats: int, wait: fl
     return records
 
 
+def policy_rounds(rounds: int, out: Path, steps: int = 200, chunk_steps: int = 20,
+                  policies: dict[str, tuple[dict[str, str], bool]] | None = None,
+                  scene: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+    """``--policy-rounds``: the matched DualSPHysics case at 1 and 2 threads under every wait
+    policy, side by side (:func:`sphlab.bench_processes.side_by_side_runs`), ``rounds`` times in a
+    row, each round's speed-ups printed with its time of day. Nothing else is run: it shows how
+    each policy's 2-thread speed-up holds as the host's state changes over minutes (on some
+    minutes here every policy that lets a waiting thread sleep lost the whole second thread).
+    ``scene``: another timing scene (:func:`sphlab.bench_processes.timed_scene`'s keys). Writes
+    ``out/bench/policy_rounds.{json,md}`` after every round."""
+    from sphlab import _engine
+    from sphlab.bench_processes import side_by_side_runs
+
+    policies = POLICIES if policies is None else policies
+    names = list(policies)
+    spec = {"extension": _engine.__file__, **(scene or {"scene": "dualsphysics"}), "physics": {}, "threads": [1, 2],
+            "warmup": 5}
+    specs = {n: {**spec, "variant": n} for n in names}
+    envs = {n: policy_env(n, policies) for n in names}
+    preambles = {n: "import ctypes; ctypes.CDLL('libgomp.so.1'); " if policies[n][1] else "" for n in names}
+    rows: list[dict[str, Any]] = []
+    (out / "bench").mkdir(parents=True, exist_ok=True)
+    for _ in range(rounds):
+        start = time.strftime("%H:%M:%S", time.gmtime())
+        res, _ = side_by_side_runs(names, specs, [1, 2], steps, chunk_steps, envs, preambles)
+        row = {"utc": start, "load_1min": os.getloadavg()[0]}
+        for n in names:
+            t1, t2 = res[n]["1"]["wall_time"], res[n]["2"]["wall_time"]
+            row[n] = {"wall_1": t1, "wall_2": t2, "speedup": t1 / t2, "cpu_share_2": res[n]["2"]["cpu_share"]}
+        rows.append(row)
+        print(f"{start} UTC 2-thread speed-up (CPU share): "
+              + ", ".join(f"{n} {row[n]['speedup']:.2f} ({row[n]['cpu_share_2']:.2f})" for n in names), flush=True)
+        md = ["| UTC | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+        md += [f"| {r['utc']} | " + " | ".join(f"{r[n]['speedup']:.2f} ({r[n]['cpu_share_2']:.2f})" for n in names) + " |"
+               for r in rows]
+        write_text(out / "bench" / "policy_rounds.md",
+                   "# 2-thread speed-up (CPU share) of the matched DualSPHysics case per wait policy\n\n"
+                   f"{steps} steps of 1 and 2 threads per policy and round, side by side in chunks of {chunk_steps}; "
+                   f"`python -m sphlab.bench_scaling --policy-rounds {rounds}`\n\n" + "\n".join(md) + "\n")
+        write_text(out / "bench" / "policy_rounds.json",
+                   json.dumps({"policies": {n: policies[n][0] for n in names}, "rounds": rows}, indent=1))
+    return rows
+
+
 SCALING_VARS = ("particles", "fluid_particles", "threads", "steps", "wall_time", "particle_steps_per_s", "cost_ns",
                 "cost_ns_fluid", "load_1min")
 IDLE = ("1", "idle CPUs over 0.25 s just before the run (/proc/stat)")
@@ -277,7 +322,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="only survey these GOMP_SPINCOUNT values (e.g. 0,100,300,1000,3000,10000), unloaded and with "
                          "the other core busy, at --survey-sizes; prints a table")
     ap.add_argument("--survey-sizes", default="1e3,1e4,1e5", help="dam-break sizes of --spin-survey")
+    ap.add_argument("--policy-rounds", type=int, default=None, metavar="N",
+                    help="only time the matched DualSPHysics case under every wait policy, 1 and 2 threads side by "
+                         "side, N rounds in a row (OUT/bench/policy_rounds.{json,md})")
     args = ap.parse_args(argv)
+    if args.policy_rounds:
+        policy_rounds(args.policy_rounds, args.out)
+        return 0
     if args.spin_survey:
         spin_survey(args.spin_survey.split(","), parse_sizes(args.survey_sizes, ()), repeats=args.repeats or 2)
         return 0

@@ -117,6 +117,11 @@ def write_dataset(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
         return _atomic_write(path, lambda tmp: out.to_netcdf(tmp, mode="w", engine="netcdf4"))
 
 
+def write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically and return the path."""
+    return _atomic_write(path, lambda tmp: tmp.write_text(text, "utf-8"))
+
+
 def read_dataset(path: str | os.PathLike[str]) -> xr.Dataset:
     """Read a result file fully into memory and close it.
 

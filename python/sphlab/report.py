@@ -191,6 +191,6 @@ def write_report(source: str | Path = "results", out: str | Path = "results") ->
         raise FileNotFoundError(f"no study results (*/comparison.nc) under {str(source)!r}; run a study first, "
                                 "e.g. `make study-dambreak PRESET=quick`")
     out = Path(out)
-    md = io._atomic_write(out / "report.md", lambda tmp: tmp.write_text(markdown(studies, out), "utf-8"))
-    page = io._atomic_write(out / "report.html", lambda tmp: tmp.write_text(html_page(studies, out), "utf-8"))
+    md = io.write_text(out / "report.md", markdown(studies, out))
+    page = io.write_text(out / "report.html", html_page(studies, out))
     return md, page
