@@ -414,6 +414,12 @@ def test_bad_scheduler_address_fails_fast_with_connection_error(tmp_path: Path, 
         run_sweep(Sweep("dambreak", "smoke", {"alpha": [0.01]}), tmp_path, scheduler=address, progress=False)
     assert time.perf_counter() - start < 10
     assert not (tmp_path / "dambreak" / "sweep.nc").exists()
+    # Nothing is left behind as the process's default dask client: xarray would then take that
+    # dead scheduler's locks for every later netCDF write (seen after "inproc://nothing").
+    import dask
+
+    assert dask.config.get("scheduler", None) is None
+    sio.write_dataset(xr.Dataset({"x": ("i", np.arange(3.0))}), tmp_path / "after.nc")
 
 
 def test_cli_sweep_with_an_unreachable_scheduler_names_it(tmp_path: Path) -> None:

@@ -238,7 +238,7 @@ def _cluster(scheduler: str | None, workers: int | None, threads_per_case: int |
         n = workers or (max(1, cores // threads_per_case) if threads_per_case else min(cores, n_cases))
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes)
         # At most one case in flight per worker, so an interruption leaves none running behind.
-        return cluster.get_client(), cluster, threads_per_case or max(1, cores // n), n
+        return Client(cluster, set_as_default=False), cluster, threads_per_case or max(1, cores // n), n
     try:  # a closed TCP port is refused at once; Client() alone would retry for its whole timeout
         scheme, loc = parse_address(scheduler)
         if scheme in ("tcp", "tls"):
@@ -252,14 +252,16 @@ def _cluster(scheduler: str | None, workers: int | None, threads_per_case: int |
 def _connect(scheduler: str, timeout: float = 8.0) -> Any:
     """Client(scheduler), bounded in time: a peer that accepts the connection but never answers
     would otherwise hang the handshake, and a non-dask service makes dask's frame decoder fail
-    with arbitrary errors (even MemoryError); both become ConnectionError."""
+    with arbitrary errors (even MemoryError); both become ConnectionError. The client is never the
+    process's default: one half made by a failed attempt would otherwise stay behind, and xarray
+    would take its (dead) scheduler's locks for every netCDF write after it."""
     from distributed import Client
 
     result: dict[str, Any] = {}
 
     def attempt() -> None:
         try:
-            result["client"] = Client(scheduler, timeout=f"{int(timeout)}s")
+            result["client"] = Client(scheduler, timeout=f"{int(timeout)}s", set_as_default=False)
         except BaseException as err:  # noqa: BLE001 - reported below as ConnectionError
             result["error"] = err
 
