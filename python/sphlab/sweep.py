@@ -306,7 +306,7 @@ def run_sweep(sweep: Sweep, out: str | Path = "results", scheduler: str | None =
                    desc=f"sweep {sweep.study}")
         try:
             client, cluster, threads, limit = _cluster(scheduler, workers, threads_per_case, processes, len(todo))
-            pending, futures, ac = list(todo), {}, as_completed()
+            pending, futures, ac = list(todo), {}, as_completed(loop=client.loop)  # (not the default client)
 
             def submit() -> None:
                 while pending and (limit is None or len(futures) < limit):
