@@ -150,5 +150,8 @@ def test_interleaved_full_runs_take_the_steps_of_an_uninterrupted_run():
     # both copies' particle-steps count in the throughput
     assert math.isclose(recs["copies"]["particle_steps_per_s"],
                         2 * recs["copies"]["particles"] * alone.step / recs["copies"]["wall_time"])
+    # parts shorter than a step: a part that an earlier step already passed is empty
+    fine = time_full_runs_interleaved(scene, {"1": (1, 1)}, rounds=5 * alone.step)
+    assert fine["1"]["steps"] == alone.step
     with pytest.raises(ValueError, match="1-thread"):
         time_full_runs_interleaved(scene, {"bad": (2, 2)}, rounds=2)

@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from sphlab import bench, bench_dualsphysics, bench_timing
+from sphlab import bench, bench_dualsphysics, bench_load
 from sphlab.scene import ArtificialViscosity
 
 
@@ -78,7 +78,7 @@ def cpu_seconds_of(pid: int) -> float:
 
 def test_intermittent_burner_takes_its_duty_share_of_a_core():
     """The burner of --intermittent-load 20,60 burns about a quarter of one core, and is gone after."""
-    with bench_timing.busy_core((20.0, 60.0)) as proc:
+    with bench_load.busy_core((20.0, 60.0)) as proc:
         cpu0, t0 = cpu_seconds_of(proc.pid), time.perf_counter()
         time.sleep(1.6)
         share = (cpu_seconds_of(proc.pid) - cpu0) / (time.perf_counter() - t0)
@@ -87,14 +87,24 @@ def test_intermittent_burner_takes_its_duty_share_of_a_core():
 
 
 def test_intermittent_load_option(tmp_path):
-    for bad in ("5", "a,b", "0,5", "5,-1"):
+    for bad in ("5", "a,b", "0,5", "5,-1", "inf,5", "5,nan"):
         with pytest.raises(SystemExit):
             bench.main(["--case", "dualsphysics", "--quick", "--intermittent-load", bad, "--out", str(tmp_path)])
     with pytest.raises(SystemExit):  # the engine cases have no loaded variant
         bench.main(["--quick", "--intermittent-load", "5,5", "--out", str(tmp_path)])
-    assert bench_dualsphysics.parse_duty("5,5") == (5.0, 5.0)
+    assert bench_load.parse_duty("5,5") == (5.0, 5.0)
     with pytest.raises(ValueError, match="BURN_MS,SLEEP_MS"):
-        bench_dualsphysics.parse_duty("5;5")
+        bench_load.parse_duty("5;5")
+    with pytest.raises(ValueError, match="finite"):
+        bench_load.parse_duty("inf,5")
+
+
+def test_a_burner_that_dies_at_once_is_an_error(monkeypatch):
+    """A run labelled as loaded must have had its load."""
+    monkeypatch.setattr(bench_load, "DUTY_BURN", "raise SystemExit(3)")
+    with pytest.raises(RuntimeError, match="exited at once"):
+        with bench_load.busy_core((5.0, 5.0)):
+            pass
 
 
 def test_quick_run_beside_an_intermittent_load(tmp_path):

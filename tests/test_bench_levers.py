@@ -33,7 +33,7 @@ def test_the_worker_modules_load_no_engine_on_import():
     import subprocess
     import sys
 
-    for module in ("sphlab.bench_levers", "sphlab.bench_lever_variants", "sphlab.bench_processes"):
+    for module in ("sphlab.bench_levers", "sphlab.bench_lever_variants", "sphlab.bench_processes", "sphlab.bench_load"):
         code = f"import sys, {module}; print('sphlab._engine' in sys.modules)"
         out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
         assert out.strip() == "False", module

@@ -152,6 +152,11 @@ def test_spin_survey_sets_each_spin_count(capsys):
     assert "| 0 |" in table and "| 300 |" in table
 
 
+def test_policy_rounds_needs_a_round(tmp_path):
+    with pytest.raises(SystemExit):
+        bench_scaling.main(["--policy-rounds", "0", "--out", str(tmp_path)])
+
+
 def test_policy_rounds_time_each_policy_at_one_and_two_threads(tmp_path, capsys):
     """--policy-rounds: each round times every policy's process at 1 and 2 threads and appends
     its speed-ups to the report, rewritten after every round."""

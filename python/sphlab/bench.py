@@ -332,7 +332,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.intermittent_load is not None:
         if args.case == "engine":
             ap.error("--intermittent-load applies to the DualSPHysics case: add --case dualsphysics")
-        from sphlab.bench_dualsphysics import parse_duty
+        from sphlab.bench_load import parse_duty
 
         try:
             parse_duty(args.intermittent_load)

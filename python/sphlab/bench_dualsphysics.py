@@ -22,7 +22,8 @@ from typing import Any, Sequence
 
 from sphlab import geometry
 from sphlab.bench import G, machine_info, mean_neighbours, ratio_text
-from sphlab.bench_timing import busy_core, time_full_runs_interleaved
+from sphlab.bench_load import busy_core, parse_duty
+from sphlab.bench_timing import time_full_runs_interleaved
 from sphlab.provenance import provenance_attrs
 from sphlab.scene import ArtificialViscosity, Domain, Fluid, Output, Physics, Scene, SoundSpeed, Wall
 
@@ -69,8 +70,9 @@ def dualsphysics_case(threads: Sequence[int], repeats: int, wait: float, quick: 
     version (dp = 0.02 m, 0.005 s) of the same scene. With 1 thread among ``threads``, each repeat
     also runs as many 1-thread copies at once as the largest thread count: the machine's ceiling
     for that speed-up. Within a repeat the runs are interleaved (:func:`time_full_runs_interleaved`,
-    ``rounds`` parts of the end time each), so the speed-up and its ceiling come from the same
-    minutes of the host; the 2-thread record carries its efficiency against that ceiling."""
+    ``rounds`` parts of the end time each), so each repeat's speed-up and ceiling come from the
+    same minutes of the host (``efficiency_vs_ceiling_per_repeat``); the headline
+    ``efficiency_vs_ceiling`` takes the fastest of each over the repeats, which may mix them."""
     from sphlab.bench_scaling import wait_idle  # imports sphlab.bench: import here, not at the top
 
     scene = dualsphysics_scene(0.02, 0.005) if quick else dualsphysics_scene()
@@ -150,8 +152,9 @@ def dualsphysics_markdown(records: list[dict[str, Any]], quick: bool) -> str:
               f"delta = {d['delta']} (Fourtakas), Verlet (Euler step every 10 steps; DualSPHysics: 40), "
               f"CFL {d['courant']}, c_s = {d['sound_speed_coefficient']:g} sqrt(g 2 m), hydrostatic start",
               "- timed: the whole run from t = 0 to the end time (every step), scene building excluded; the runs of "
-              "a repeat (each thread count, the 1-thread copies) advanced in turn, a twentieth of the end time "
-              "each, so that the host's drift hits them alike; fastest of the repeats; speed-up = 1-thread wall / this wall; 2-thread ratio to DualSPHysics given "
+              "a repeat (each thread count, the 1-thread copies) advanced in turn, 1/20 of the end time each, so "
+              "that the host's drift hits them alike; fastest of the repeats (the efficiency vs ceiling of each "
+              "repeat alone, below, keeps to one repeat's minutes); speed-up = 1-thread wall / this wall; 2-thread ratio to DualSPHysics given "
               "against its 3.1-3.3e6 range; neighbours within 2h at t = 0, self included; CPU share = process CPU "
               "time / (wall x threads), near 1 when nothing else ran; ceiling = throughput of as many 1-thread "
               "copies run at once as threads over one 1-thread run's (fastest repeat of each), what the host gives "
@@ -161,19 +164,6 @@ def dualsphysics_markdown(records: list[dict[str, Any]], quick: bool) -> str:
         lines.append(f"- efficiency vs ceiling of each repeat alone (its copies' wall over 2 x its 2-thread wall): "
                      f"{', '.join(eff)}")
     return "\n".join(lines)
-
-
-def parse_duty(text: str | None) -> tuple[float, float] | None:
-    """``--intermittent-load BURN_MS,SLEEP_MS`` as (burn_ms, sleep_ms); None for None."""
-    if text is None:
-        return None
-    try:
-        burn, sleep = (float(x) for x in text.split(","))
-    except ValueError:
-        raise ValueError(f"--intermittent-load {text!r}: expected BURN_MS,SLEEP_MS, e.g. 5,5") from None
-    if not (burn > 0 and sleep >= 0):
-        raise ValueError(f"--intermittent-load {text!r}: BURN_MS must be > 0 and SLEEP_MS >= 0")
-    return burn, sleep
 
 
 def write_dualsphysics(records: list[dict[str, Any]], out: Path, quick: bool, attrs: dict[str, Any],

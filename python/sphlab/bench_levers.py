@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from sphlab.bench_lever_variants import NOT_TRIED, VARIANTS, Variant
+from sphlab.bench_load import busy_core, parse_duty
 from sphlab.bench_processes import STUDY_SCENES, load_engine, side_by_side_runs, timed_scene, with_physics
 
 # The source tree the variants are built from: the working directory (make runs in the checkout),
@@ -473,7 +474,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--steps", type=int, default=150, help="timed steps (default 150)")
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--repeats", type=int, default=3, help="interleaved repeats, fastest kept (default 3)")
-    ap.add_argument("--wait-idle", type=float, default=60.0, help="wait up to this many s for idle CPUs per run")
+    ap.add_argument("--wait-idle", type=float, default=None,
+                    help="wait up to this many s for idle CPUs per run (default 60; 0 with --intermittent-load)")
     ap.add_argument("--side-by-side", action="store_true",
                     help="one persistent process per variant, all advanced in turn --chunk-steps steps at a time "
                          "(steps x repeats in all): ratios free of the host's drift")
@@ -485,17 +487,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--vec-report", action="store_true", help="add the -fopt-info-vec-missed summary (lever g)")
     ap.add_argument("--intermittent-load", default=None, metavar="BURN_MS,SLEEP_MS",
                     help="time the variants beside a process that burns a core for BURN_MS every BURN_MS + SLEEP_MS "
-                         "(a busy shared host), e.g. 5,5; use with --wait-idle 0")
+                         "(a busy shared host), e.g. 5,5")
     args = ap.parse_args(argv)
-    # Not at the top: they load the installed engine, and the variants' workers import this module
-    # before they load their own.
-    from sphlab.bench_dualsphysics import parse_duty
-    from sphlab.bench_timing import busy_core
 
     try:
         duty = parse_duty(args.intermittent_load)
     except ValueError as e:
         ap.error(str(e))
+    if args.wait_idle is None:  # beside the burner the CPUs are never idle
+        args.wait_idle = 0.0 if duty else 60.0
     names = ["default"] + [n for n in (args.variants.split(",") if args.variants else VARIANTS) if n != "default"]
     unknown = [n for n in names if n not in VARIANTS]
     if unknown:

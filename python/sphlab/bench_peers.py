@@ -30,14 +30,12 @@ from typing import Any, Sequence
 import numpy as np
 import xarray as xr
 
-from sphlab import geometry
 from sphlab.bench import machine_info  # imports sphlab.engine, which sets GOMP_SPINCOUNT
 from sphlab.bench_scaling import wait_idle
 from sphlab.engine import build_simulation
 from sphlab.io import write_dataset
 from sphlab.provenance import provenance_attrs
-from sphlab.scene import (ArtificialViscosity, Domain, Fluid, LaminarViscosity, Output, Physics, Scene, Shifting,
-                          SoundSpeed, Wall)
+from sphlab.scene import ArtificialViscosity, Domain, Fluid, Output, Physics, Scene, SoundSpeed, Wall
 
 PYSPH_PIN = "pysph==1.0b2"
 SETUP = "python3 -m venv {v} && {v}/bin/pip install '" + PYSPH_PIN + "' matplotlib   (or: make bench-peers)"

@@ -32,7 +32,7 @@ import numpy as np
 import xarray as xr
 
 from sphlab import bench, scenes  # imports sphlab.engine: GOMP_SPINCOUNT is set in this process from here on
-from sphlab.bench_timing import busy_core
+from sphlab.bench_load import busy_core
 from sphlab.io import write_dataset, write_text
 from sphlab.provenance import provenance_attrs
 
@@ -326,7 +326,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="only time the matched DualSPHysics case under every wait policy, 1 and 2 threads side by "
                          "side, N rounds in a row (OUT/bench/policy_rounds.{json,md})")
     args = ap.parse_args(argv)
-    if args.policy_rounds:
+    if args.policy_rounds is not None:
+        if args.policy_rounds < 1:
+            ap.error(f"--policy-rounds {args.policy_rounds}: at least one round")
         policy_rounds(args.policy_rounds, args.out)
         return 0
     if args.spin_survey:

@@ -7,43 +7,20 @@ from __future__ import annotations
 import gc
 import os
 import resource
-import subprocess
-import sys
 import threading
 import time
-from contextlib import contextmanager
-from typing import Any, Callable, Iterator, Sequence
+from typing import Any, Callable, Sequence
 
 from sphlab.engine import build_simulation  # sets GOMP_SPINCOUNT before the engine loads
 from sphlab.scene import Scene
 
 PHASES = ("sort", "interaction", "integration", "probes", "open_boundaries")
-BURN = "while True: pass"
-# burn for b seconds, sleep for s, again and again: a process that takes a core now and then
-DUTY_BURN = ("import time\nb, s = {burn}, {sleep}\nwhile True:\n    t = time.perf_counter()\n"
-             "    while time.perf_counter() - t < b: pass\n    time.sleep(s)\n")
 
 
 def rss_bytes() -> int:
     """Current resident set size of this process."""
     with open("/proc/self/statm") as fh:
         return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
-
-
-@contextmanager
-def busy_core(duty: tuple[float, float] | None = None) -> Iterator[subprocess.Popen]:
-    """A CPU-burning Python subprocess for the duration of the block: all the time, or with
-    ``duty = (burn_ms, sleep_ms)`` in bursts of burn_ms every burn_ms + sleep_ms, as another
-    process on a shared host does: each burst puts one of a 2-thread run's threads aside for a
-    while, and the other waits for it at the next barrier."""
-    code = BURN if duty is None else DUTY_BURN.format(burn=duty[0] / 1e3, sleep=duty[1] / 1e3)
-    proc = subprocess.Popen([sys.executable, "-c", code])
-    try:
-        time.sleep(0.2)  # let it get scheduled
-        yield proc
-    finally:
-        proc.kill()
-        proc.wait()
 
 
 def run_steps(sim: Any, k: int, guess: float) -> None:
@@ -176,7 +153,11 @@ def time_full_runs_interleaved(scene: Scene, variants: dict[str, tuple[int, int]
     them alike: the 2-thread run and the 1-thread copies of its ceiling see the same host. A
     variant with copies > 1 is that many 1-thread simulations advanced at once (its wall time is
     that of the last to finish each part). A part's last step may run past its time (it is cut only
-    at the end time), so the runs take the steps an uninterrupted run takes. Records per variant: steps, wall time, phase split, throughput (every copy's), CPU share."""
+    at the end time), so the runs take the steps an uninterrupted run takes; each part starts with
+    a sort of the particles (as every ``advance`` call does), about ``rounds`` sorts more than an
+    uninterrupted run. All run in this process, so under ``OMP_WAIT_POLICY=ACTIVE`` the idle
+    workers of a multi-thread variant spin through the others' turns: time policies in separate
+    processes (:func:`sphlab.bench_scaling.policy_rounds`). Records per variant: steps, wall time, phase split, throughput (every copy's), CPU share."""
     gc.collect()
     for key, (threads, copies) in variants.items():
         if copies > 1 and threads != 1:
@@ -192,12 +173,14 @@ def time_full_runs_interleaved(scene: Scene, variants: dict[str, tuple[int, int]
         t = scene.end_time if k == rounds else scene.end_time * k / rounds
         for key in keys[k % len(keys):] + keys[:k % len(keys)]:
             cpu0 = cpu_seconds()
+            # (a part's last step may already have passed t: then the part is empty)
             if len(sims[key]) == 1:
                 start = time.perf_counter()
-                sims[key][0].advance(t, stop_at=scene.end_time)
+                sims[key][0].advance(max(t, sims[key][0].time), stop_at=scene.end_time)
                 wall[key] += time.perf_counter() - start
             else:
-                wall[key] += run_concurrently([lambda s=s: s.advance(t, stop_at=scene.end_time) for s in sims[key]])
+                wall[key] += run_concurrently([lambda s=s: s.advance(max(t, s.time), stop_at=scene.end_time)
+                                               for s in sims[key]])
             cpu[key] += cpu_seconds() - cpu0
     fluid = sum(len(f.points) for f in scene.fluids)
     records = {}

@@ -237,8 +237,13 @@ def _cluster(scheduler: str | None, workers: int | None, threads_per_case: int |
         cores = cpu_count()
         n = workers or (max(1, cores // threads_per_case) if threads_per_case else min(cores, n_cases))
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes)
+        try:
+            client = Client(cluster, set_as_default=False)
+        except BaseException:
+            cluster.close()
+            raise
         # At most one case in flight per worker, so an interruption leaves none running behind.
-        return Client(cluster, set_as_default=False), cluster, threads_per_case or max(1, cores // n), n
+        return client, cluster, threads_per_case or max(1, cores // n), n
     try:  # a closed TCP port is refused at once; Client() alone would retry for its whole timeout
         scheme, loc = parse_address(scheduler)
         if scheme in ("tcp", "tls"):
@@ -258,18 +263,27 @@ def _connect(scheduler: str, timeout: float = 8.0) -> Any:
     from distributed import Client
 
     result: dict[str, Any] = {}
+    lock = threading.Lock()
 
     def attempt() -> None:
         try:
-            result["client"] = Client(scheduler, timeout=f"{int(timeout)}s", set_as_default=False)
+            client = Client(scheduler, timeout=f"{int(timeout)}s", set_as_default=False)
         except BaseException as err:  # noqa: BLE001 - reported below as ConnectionError
             result["error"] = err
+            return
+        with lock:
+            if result.get("abandoned"):  # connected after the caller gave up: not left open
+                client.close()
+            else:
+                result["client"] = client
 
     worker = threading.Thread(target=attempt, daemon=True)
     worker.start()
     worker.join(timeout + 2.0)
-    if "client" in result:
-        return result["client"]
+    with lock:
+        if "client" in result:
+            return result["client"]
+        result["abandoned"] = True
     why = result.get("error", f"no dask handshake within {timeout + 2.0:g} s")
     raise ConnectionError(f"cannot connect to a dask scheduler at {scheduler!r}: {why!r}")
 
