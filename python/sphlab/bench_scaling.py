@@ -146,6 +146,20 @@ def spin_survey(spin_counts: Sequence[str], sizes: Sequence[float], threads: int
     return found
 
 
+def policy_workers(policies: dict[str, tuple[dict[str, str], bool]], spec: dict[str, Any]
+                   ) -> tuple[dict[str, dict[str, Any]], dict[str, dict[str, str]], dict[str, str]]:
+    """The worker specs (``spec`` on the installed engine), environments and preambles of
+    :func:`sphlab.bench_processes.side_by_side_runs` for one process per wait policy; a policy
+    marked so loads libgomp before sphlab, so that sphlab's GOMP_SPINCOUNT default cannot apply."""
+    from sphlab import _engine
+
+    names = list(policies)
+    specs = {n: {"extension": _engine.__file__, "physics": {}, **spec, "variant": n} for n in names}
+    envs = {n: policy_env(n, policies) for n in names}
+    preambles = {n: "import ctypes; ctypes.CDLL('libgomp.so.1'); " if policies[n][1] else "" for n in names}
+    return specs, envs, preambles
+
+
 def shared_machine(size: float, steps: int, threads: int, repeats: int, wait: float = 0.0,
                    policies: dict[str, tuple[dict[str, str], bool]] | None = None) -> list[dict[str, Any]]:
     """Slowdown with the other core busy, for every policy. Each policy runs in its own persistent
@@ -153,16 +167,13 @@ def shared_machine(size: float, steps: int, threads: int, repeats: int, wait: fl
     (:func:`sphlab.bench_processes.side_by_side_runs`, 2 x ``repeats`` x ``steps`` steps each in 8
     turns), first with the other core idle, then with a CPU-burning process on it, so the host's
     drift cancels between policies."""
-    from sphlab import _engine
     from sphlab.bench_processes import side_by_side_runs
 
     policies = POLICIES if policies is None else policies
     names = list(policies)
-    spec = {"extension": _engine.__file__, "resolution": bench.nearest(bench.dambreak_count, size), "inviscid": False,
-            "physics": {}, "dim": 2, "threads": [threads], "warmup": 2}
-    specs = {n: {**spec, "variant": n} for n in names}
-    envs = {n: policy_env(n, policies) for n in names}
-    preambles = {n: "import ctypes; ctypes.CDLL('libgomp.so.1'); " if policies[n][1] else "" for n in names}
+    specs, envs, preambles = policy_workers(policies, {
+        "resolution": bench.nearest(bench.dambreak_count, size), "inviscid": False, "dim": 2, "threads": [threads],
+        "warmup": 2})
     total = 2 * steps * repeats
     chunk = max(5, total // 8)
     idle = wait_idle(threads - 0.3, wait)
@@ -198,16 +209,12 @@ def policy_rounds(rounds: int, out: Path, steps: int = 200, chunk_steps: int = 2
     minutes here every policy that lets a waiting thread sleep lost the whole second thread).
     ``scene``: another timing scene (:func:`sphlab.bench_processes.timed_scene`'s keys). Writes
     ``out/bench/policy_rounds.{json,md}`` after every round."""
-    from sphlab import _engine
     from sphlab.bench_processes import side_by_side_runs
 
     policies = POLICIES if policies is None else policies
     names = list(policies)
-    spec = {"extension": _engine.__file__, **(scene or {"scene": "dualsphysics"}), "physics": {}, "threads": [1, 2],
-            "warmup": 5}
-    specs = {n: {**spec, "variant": n} for n in names}
-    envs = {n: policy_env(n, policies) for n in names}
-    preambles = {n: "import ctypes; ctypes.CDLL('libgomp.so.1'); " if policies[n][1] else "" for n in names}
+    specs, envs, preambles = policy_workers(policies, {**(scene or {"scene": "dualsphysics"}), "threads": [1, 2],
+                                                       "warmup": 5})
     rows: list[dict[str, Any]] = []
     (out / "bench").mkdir(parents=True, exist_ok=True)
     for _ in range(rounds):

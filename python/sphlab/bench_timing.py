@@ -77,13 +77,23 @@ class TimedVariant:
 
     def advance(self, steps: int) -> None:
         """Time ``steps`` more steps (of every copy at once)."""
+        self._timed(lambda sim: run_steps(sim, steps, self.guess))
+
+    def advance_to(self, t: float) -> None:
+        """Time the steps up to simulated time ``t`` (of every copy at once). Only the scene's end
+        time cuts a step short, so runs advanced in parts take an uninterrupted run's steps; a part
+        that an earlier step already passed is empty."""
+        end = self.scene.end_time
+        self._timed(lambda sim: sim.advance(max(t, sim.time), stop_at=end))
+
+    def _timed(self, run: Callable[[Any], None]) -> None:
         cpu0 = cpu_seconds()
         if self.copies == 1:
             start = time.perf_counter()
-            run_steps(self.sims[0], steps, self.guess)
+            run(self.sims[0])
             self.wall += time.perf_counter() - start
         else:
-            self.wall += run_concurrently([lambda s=s: run_steps(s, steps, self.guess) for s in self.sims])
+            self.wall += run_concurrently([lambda s=s: run(s) for s in self.sims])
         self.cpu += cpu_seconds() - cpu0
 
     def record(self) -> dict[str, Any]:
@@ -157,43 +167,14 @@ def time_full_runs_interleaved(scene: Scene, variants: dict[str, tuple[int, int]
     a sort of the particles (as every ``advance`` call does), about ``rounds`` sorts more than an
     uninterrupted run. All run in this process, so under ``OMP_WAIT_POLICY=ACTIVE`` the idle
     workers of a multi-thread variant spin through the others' turns: time policies in separate
-    processes (:func:`sphlab.bench_scaling.policy_rounds`). Records per variant: steps, wall time, phase split, throughput (every copy's), CPU share."""
-    gc.collect()
-    for key, (threads, copies) in variants.items():
-        if copies > 1 and threads != 1:
-            raise ValueError(f"variant {key!r}: copies = {copies} runs 1-thread simulations at once, not {threads}-thread")
-    load = os.getloadavg()[0]
-    sims = {key: [build_simulation(scene, threads).simulation for _ in range(copies)]
-            for key, (threads, copies) in variants.items()}
-    before = {key: s[0].timings() for key, s in sims.items()}
-    wall = dict.fromkeys(variants, 0.0)
-    cpu = dict.fromkeys(variants, 0.0)
+    processes (:func:`sphlab.bench_scaling.policy_rounds`). Records per variant as
+    :meth:`TimedVariant.record`'s, with ``copies`` and ``simulated_time``."""
+    timed = {key: TimedVariant(scene, threads, copies, 0) for key, (threads, copies) in variants.items()}
     keys = list(variants)
     for k in range(1, rounds + 1):
         t = scene.end_time if k == rounds else scene.end_time * k / rounds
         for key in keys[k % len(keys):] + keys[:k % len(keys)]:
-            cpu0 = cpu_seconds()
-            # (a part's last step may already have passed t: then the part is empty)
-            if len(sims[key]) == 1:
-                start = time.perf_counter()
-                sims[key][0].advance(max(t, sims[key][0].time), stop_at=scene.end_time)
-                wall[key] += time.perf_counter() - start
-            else:
-                wall[key] += run_concurrently([lambda s=s: s.advance(max(t, s.time), stop_at=scene.end_time)
-                                               for s in sims[key]])
-            cpu[key] += cpu_seconds() - cpu0
-    fluid = sum(len(f.points) for f in scene.fluids)
-    records = {}
-    for key, (threads, copies) in variants.items():
-        sim = sims[key][0]
-        after, n, steps, w = sim.timings(), len(sim.fields()["position"]), sim.step, wall[key]
-        records[key] = {
-            "particles": n, "fluid_particles": fluid, "threads": threads * copies, "copies": copies, "steps": steps,
-            "wall_time": w, "phase_time": [after[p] - before[key][p] for p in PHASES],
-            "particle_steps_per_s": copies * n * steps / w, "cost_ns": 1e9 * w / (copies * n * steps),
-            "cost_ns_fluid": 1e9 * w / (copies * fluid * steps), "load_1min": load,
-            "cpu_share": cpu[key] / (w * threads * copies), "simulated_time": scene.end_time}
-    sims.clear()
-    gc.collect()
-    return records
+            timed[key].advance_to(t)
+    return {key: {**timed[key].record(), "copies": variants[key][1], "simulated_time": scene.end_time}
+            for key in keys}
 
