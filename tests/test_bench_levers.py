@@ -135,3 +135,24 @@ def test_side_by_side_builds_advance_in_turn():
             assert results[n][t]["steps"] >= 25
             assert results[n][t]["wall_time"] == pytest.approx(sum(c["wall_time"] for c in chunks[n]
                                                                    if str(c["threads"]) == t))
+
+
+def test_side_by_side_workers_take_no_cpu_between_their_turns():
+    """A worker whose OpenMP threads never sleep (OMP_WAIT_POLICY=ACTIVE) is stopped while the
+    others advance: before the stops, its idle team spun on a core through every other turn (the
+    wait-policy checks of session 23 compared every policy against a core taken by ACTIVE)."""
+    from sphlab import _engine, bench, bench_processes
+    from sphlab.bench_scaling import policy_env
+
+    r = bench.nearest(bench.dambreak_count, 1e3)
+    names = ["first", "second"]
+    specs = {n: {"variant": n, "extension": _engine.__file__, "resolution": r, "inviscid": False, "physics": {},
+                 "dim": 2, "threads": [2], "warmup": 2} for n in names}
+    envs = {n: policy_env("active") for n in names}  # this process's GOMP_SPINCOUNT would cut the spins short
+    assert "GOMP_SPINCOUNT" not in envs["first"]
+    settle = 0.02
+    results, chunks = bench_processes.side_by_side_runs(names, specs, [2], steps=200, chunk_steps=40, envs=envs,
+                                                        settle=settle)
+    for me, other in (names, names[::-1]):
+        others_turns = sum(c["wall_time"] for c in chunks[other]) + settle * (len(chunks[me]) + len(chunks[other]))
+        assert results[me]["idle_cpu_seconds"] < 0.3 * others_turns, (results[me]["idle_cpu_seconds"], others_turns)

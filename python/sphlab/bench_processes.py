@@ -3,8 +3,9 @@
 A variant that cannot share a process with the others (another build of the engine, another
 OpenMP wait policy: libgomp reads it once, when it loads) runs in its own Python process, which
 builds its simulations, warms them up and then advances them chunk by chunk on request, while the
-others wait idle on their pipes; so the host's drift hits every variant alike, as
-:func:`sphlab.bench_timing.time_side_by_side` does within one process. Used by
+others are stopped (SIGSTOP: an idle OpenMP team that spins, as OMP_WAIT_POLICY=ACTIVE's does,
+would otherwise take a core from the variant whose turn it is); so the host's drift hits every
+variant alike, as :func:`sphlab.bench_timing.time_side_by_side` does within one process. Used by
 :mod:`sphlab.bench_levers` (``--side-by-side``) and :mod:`sphlab.bench_scaling` (wait policies).
 """
 
@@ -13,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -88,21 +90,26 @@ def chunk_worker(spec: dict[str, Any]) -> None:
     "THREADS STEPS" on stdin advance that simulation STEPS steps and print its wall time; an empty
     line ends it, with the records on a RESULT line."""
     load_engine(spec["extension"])
-    from sphlab.bench_timing import TimedVariant  # after load_engine: the variant's engine
+    from sphlab.bench_timing import TimedVariant, cpu_seconds  # after load_engine: the variant's engine
 
     scene = timed_scene(spec)
     timed = {t: TimedVariant(scene, t, 1, spec["warmup"]) for t in spec["threads"]}
     print("READY", flush=True)
+    idle_cpu, replied = 0.0, cpu_seconds()
     for line in sys.stdin:
+        idle_cpu += cpu_seconds() - replied  # between the last reply and this command: others' turns
         if not line.strip():
             break
         t, k = (int(x) for x in line.split())
         before = timed[t].wall
         timed[t].advance(k)
         print(f"WALL {timed[t].wall - before!r}", flush=True)
-    records = {str(t): {k: v for k, v in timed[t].record().items()
-                        if k in ("particles", "threads", "steps", "wall_time", "phase_time", "particle_steps_per_s",
-                                 "load_1min", "cpu_share")} for t in spec["threads"]}
+        replied = cpu_seconds()
+    records: dict[str, Any] = {str(t): {k: v for k, v in timed[t].record().items()
+                                        if k in ("particles", "threads", "steps", "wall_time", "phase_time",
+                                                 "particle_steps_per_s", "load_1min", "cpu_share")}
+                               for t in spec["threads"]}
+    records["idle_cpu_seconds"] = idle_cpu
     print("RESULT " + json.dumps(records), flush=True)
 
 
@@ -111,13 +118,15 @@ def side_by_side_runs(names: Sequence[str], specs: dict[str, dict[str, Any]], th
                       preambles: dict[str, str] | None = None, settle: float = SETTLE_S
                       ) -> tuple[dict[str, dict[str, Any]], dict[str, list[dict[str, Any]]]]:
     """Every variant's build in its own persistent process (:func:`chunk_worker`), all advanced in
-    turn ``chunk_steps`` steps at a time (the others wait, idle, on their pipes), so the host's
-    drift hits every build alike, as :mod:`sphlab.bench_interleaved` does for scene variants.
-    ``envs`` / ``preambles``: a variant's process environment and Python run before the worker
-    (the OpenMP wait policies of :mod:`sphlab.bench_scaling`); each result's ``stderr`` is that
-    process's standard error. ``settle``: seconds of pause before each chunk, so that the OpenMP
-    threads of the process before, still spinning at their last barrier (libgomp's default spins
-    about 300 000 times), do not take cycles from the next one's chunk."""
+    turn ``chunk_steps`` steps at a time, so the host's drift hits every build alike, as
+    :mod:`sphlab.bench_interleaved` does for scene variants. The others are stopped (SIGSTOP) while
+    one advances: the idle OpenMP threads of a process that spins at its barriers (libgomp's default
+    spins about 300 000 times; OMP_WAIT_POLICY=ACTIVE never stops) would otherwise take a core from
+    the one whose turn it is. Each result's ``idle_cpu_seconds`` is the CPU its process used between
+    its turns (about 0 when the stops work). ``envs`` / ``preambles``: a variant's process
+    environment and Python run before the worker (the OpenMP wait policies of
+    :mod:`sphlab.bench_scaling`); each result's ``stderr`` is that process's standard error.
+    ``settle``: seconds of pause before each chunk."""
     procs = {}
     for n in names:
         code = (preambles or {}).get(n, "") + f"from sphlab.bench_processes import chunk_worker; chunk_worker({specs[n]!r})"
@@ -132,25 +141,36 @@ def side_by_side_runs(names: Sequence[str], specs: dict[str, dict[str, Any]], th
             raise RuntimeError(f"worker {n}: expected {tag}, got {line!r} (exit {procs[n].poll()}):\n{err[-3000:]}")
         return line[len(tag):].strip()
 
-    for n in names:
-        reply(n, "READY")
-    chunks: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
-    done, turn = 0, 0
-    while done < steps:
-        k = min(chunk_steps, steps - done)
-        order = list(names[turn % len(names):]) + list(names[:turn % len(names)])  # rotate who goes first
-        for n in order:
-            for t in threads:
-                time.sleep(settle)
-                procs[n].stdin.write(f"{t} {k}\n")  # type: ignore[union-attr]
-                procs[n].stdin.flush()  # type: ignore[union-attr]
-                chunks[n].append({"threads": t, "steps": k, "wall_time": float(reply(n, "WALL"))})
-        done += k
-        turn += 1
-    results = {}
-    for n in names:
-        procs[n].stdin.write("\n")  # type: ignore[union-attr]
+    def send(n: str, line: str) -> None:
+        os.kill(procs[n].pid, signal.SIGCONT)
+        procs[n].stdin.write(line + "\n")  # type: ignore[union-attr]
         procs[n].stdin.flush()  # type: ignore[union-attr]
-        results[n] = json.loads(reply(n, "RESULT"))
-        results[n]["stderr"] = procs[n].communicate(timeout=60)[1]
-    return results, chunks
+
+    try:
+        for n in names:
+            reply(n, "READY")
+            os.kill(procs[n].pid, signal.SIGSTOP)
+        chunks: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
+        done, turn = 0, 0
+        while done < steps:
+            k = min(chunk_steps, steps - done)
+            order = list(names[turn % len(names):]) + list(names[:turn % len(names)])  # rotate who goes first
+            for n in order:
+                for t in threads:
+                    time.sleep(settle)
+                    send(n, f"{t} {k}")
+                    chunks[n].append({"threads": t, "steps": k, "wall_time": float(reply(n, "WALL"))})
+                os.kill(procs[n].pid, signal.SIGSTOP)
+            done += k
+            turn += 1
+        results = {}
+        for n in names:
+            send(n, "")
+            results[n] = json.loads(reply(n, "RESULT"))
+            results[n]["stderr"] = procs[n].communicate(timeout=60)[1]
+        return results, chunks
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+                p.wait()

@@ -190,11 +190,12 @@ def shared_machine(size: float, steps: int, threads: int, repeats: int, wait: fl
                "env": json.dumps(policies[name][0]), "preloaded_libgomp": int(preload),
                "particles": quiet["particles"], "threads": threads, "steps": quiet["steps"],
                "unloaded_wall_time": quiet["wall_time"], "loaded_wall_time": busy["wall_time"],
-               "load_1min": quiet["load_1min"], "idle_cpus_unloaded": idle, "idle_cpus_loaded": idle_loaded}
+               "load_1min": quiet["load_1min"], "idle_cpus_unloaded": idle, "idle_cpus_loaded": idle_loaded,
+               "idle_cpu_seconds": unloaded[name]["idle_cpu_seconds"] + loaded[name]["idle_cpu_seconds"]}
         rec["slowdown"] = rec["loaded_wall_time"] / rec["unloaded_wall_time"]
         print(f"  {name}: spin {rec['effective_spincount']}: unloaded {rec['unloaded_wall_time']:.3f} s "
               f"({rec['idle_cpus_unloaded']:.2f} CPUs idle before), loaded {rec['loaded_wall_time']:.3f} s, "
-              f"slowdown {rec['slowdown']:.2f}", flush=True)
+              f"slowdown {rec['slowdown']:.2f}, CPU between turns {rec['idle_cpu_seconds']:.3f} s", flush=True)
         records.append(rec)
     return records
 
