@@ -39,6 +39,7 @@ pybind11_add_module(_engine
   bindings/bind_config.cpp
   bindings/bind_boundaries.cpp
   bindings/bind_simulation.cpp
+  bindings/bind_threads.cpp
   src/dispatch.cpp
   src/dispatch_2d.cpp
   src/dispatch_3d.cpp

@@ -122,6 +122,19 @@ void bind_simulation_dim(py::module_& m, const std::string& suffix) {
             out["open_boundaries"] = s.timings.open_boundaries;
             return out;
         }, "Wall-clock seconds spent per phase since construction.")
+        .def("thread_counts", [](const S& s) {
+            py::dict out;
+            const auto* g = s.thread_governor();
+            out["adaptive"] = g != nullptr;
+            out["threads"] = g ? g->threads() : s.config().threads;
+            out["max_threads"] = g ? g->max_threads() : s.config().threads;
+            out["reductions"] = g ? g->reductions() : 0;
+            out["probes"] = g ? g->probes() : 0;
+            out["reduced_thread_steps"] = s.reduced_thread_steps();
+            return out;
+        }, "The thread count now and, with adapt_threads, how often it was cut and tried again and how "
+           "many steps ran below the full count ('adaptive' is False where the kernel reports no "
+           "run-queue times or the run has one thread).")
         .def("add_open_boundary", &S::add_open_boundary, py::arg("zone"),
              "Add an inlet or outlet; its buffer particles (kind inflow) must be part of the particle set.")
         .def("open_boundary_counters", [](const S& s) {

@@ -63,5 +63,6 @@ void bind_neighbours(py::module_& m);
 void bind_config(py::module_& m);
 void bind_simulation(py::module_& m);
 void bind_boundaries(py::module_& m);
+void bind_threads(py::module_& m);
 
 }  // namespace sphlab::bindings

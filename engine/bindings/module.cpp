@@ -20,4 +20,5 @@ PYBIND11_MODULE(_engine, m) {
     sphlab::bindings::bind_config(m);
     sphlab::bindings::bind_boundaries(m);
     sphlab::bindings::bind_simulation(m);
+    sphlab::bindings::bind_threads(m);
 }

@@ -121,6 +121,38 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
         ps_.velocity_previous = ps_.velocity;
         ps_.density_previous = ps_.density;
     }
+    // Without the kernel's run-queue times there is nothing to adapt to: the count stays fixed.
+    if (c.adapt_threads && team_size() > 1 && thread_run_queue_wait() >= 0.0) governor_.emplace(team_size());
+}
+
+template <int Dim>
+int Simulation<Dim>::team_size() const {
+    return config_.threads > 0 ? config_.threads : omp_get_max_threads();
+}
+
+template <int Dim>
+void Simulation<Dim>::start_governed_call() {
+    omp_set_num_threads(governor_->threads());
+    const double wall = omp_get_wtime();
+    // Away longer than a window: the threads' run-queue waits meanwhile are not the run's.
+    if (wall - governor_last_step_wall_ > governor_->window())
+        governor_->start_window(governor_clock_, team_run_queue_waits(governor_->threads()));
+    governor_clock_offset_ = governor_clock_ - wall;
+}
+
+template <int Dim>
+void Simulation<Dim>::govern_threads() {
+    if (governor_->threads() < governor_->max_threads()) ++reduced_thread_steps_;  // the step just run
+    governor_last_step_wall_ = omp_get_wtime();
+    const double now = governor_last_step_wall_ + governor_clock_offset_;
+    governor_clock_ = now;
+    if (!governor_->due(now)) return;
+    const int team = governor_->threads();
+    const int next = governor_->observe(now, team_run_queue_waits(team));
+    if (next != team) {
+        omp_set_num_threads(next);
+        governor_->start_window(now, team_run_queue_waits(next));
+    }
 }
 
 template <int Dim>
@@ -214,7 +246,8 @@ template <int Dim>
 void Simulation<Dim>::advance(Real t_end, Real stop_at) {
     require(std::isfinite(t_end) && t_end >= time_, "t_end", "must be finite and not before the current time");
     require(std::isfinite(stop_at) && stop_at >= t_end, "stop_at", "must be finite and not before t_end");
-    if (config_.threads > 0) omp_set_num_threads(config_.threads);
+    if (governor_) start_governed_call();
+    else if (config_.threads > 0) omp_set_num_threads(config_.threads);
     // Scenes that sort only when due start every call from a fresh sort, so a run resumed here
     // (restore_clock sorts) takes the path an uninterrupted one does, and positions set from
     // Python are sorted in. (The others sort at the start of every step.)
@@ -258,6 +291,7 @@ void Simulation<Dim>::advance(Real t_end, Real stop_at) {
         last_dt_ = dt;
         ++step_;
         sample(false);
+        if (governor_) govern_threads();
     }
     wrap_periodic();  // callers see positions inside the periodic box
 }

@@ -93,7 +93,7 @@ def chunk_worker(spec: dict[str, Any]) -> None:
     from sphlab.bench_timing import TimedVariant, cpu_seconds  # after load_engine: the variant's engine
 
     scene = timed_scene(spec)
-    timed = {t: TimedVariant(scene, t, 1, spec["warmup"]) for t in spec["threads"]}
+    timed = {t: TimedVariant(scene, t, 1, spec["warmup"], spec.get("adapt_threads", False)) for t in spec["threads"]}
     print("READY", flush=True)
     idle_cpu, replied = 0.0, cpu_seconds()
     for line in sys.stdin:
@@ -107,7 +107,8 @@ def chunk_worker(spec: dict[str, Any]) -> None:
         replied = cpu_seconds()
     records: dict[str, Any] = {str(t): {k: v for k, v in timed[t].record().items()
                                         if k in ("particles", "threads", "steps", "wall_time", "phase_time",
-                                                 "particle_steps_per_s", "load_1min", "cpu_share")}
+                                                 "particle_steps_per_s", "load_1min", "cpu_share",
+                                                 "reduced_thread_steps")}
                                for t in spec["threads"]}
     records["idle_cpu_seconds"] = idle_cpu
     print("RESULT " + json.dumps(records), flush=True)
@@ -119,7 +120,8 @@ def side_by_side_runs(names: Sequence[str], specs: dict[str, dict[str, Any]], th
                       ) -> tuple[dict[str, dict[str, Any]], dict[str, list[dict[str, Any]]]]:
     """Every variant's build in its own persistent process (:func:`chunk_worker`), all advanced in
     turn ``chunk_steps`` steps at a time, so the host's drift hits every build alike, as
-    :mod:`sphlab.bench_interleaved` does for scene variants. The others are stopped (SIGSTOP) while
+    :mod:`sphlab.bench_interleaved` does for scene variants. The processes start one after another
+    (each builds and warms up alone), and the others are stopped (SIGSTOP) while
     one advances: the idle OpenMP threads of a process that spins at its barriers (libgomp's default
     spins about 300 000 times; OMP_WAIT_POLICY=ACTIVE never stops) would otherwise take a core from
     the one whose turn it is. Each result's ``idle_cpu_seconds`` is the CPU its process used between
@@ -127,11 +129,7 @@ def side_by_side_runs(names: Sequence[str], specs: dict[str, dict[str, Any]], th
     environment and Python run before the worker (the OpenMP wait policies of
     :mod:`sphlab.bench_scaling`); each result's ``stderr`` is that process's standard error.
     ``settle``: seconds of pause before each chunk."""
-    procs = {}
-    for n in names:
-        code = (preambles or {}).get(n, "") + f"from sphlab.bench_processes import chunk_worker; chunk_worker({specs[n]!r})"
-        procs[n] = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                    stderr=subprocess.PIPE, text=True, bufsize=1, env=(envs or {}).get(n))
+    procs: dict[str, subprocess.Popen] = {}
 
     def reply(n: str, tag: str) -> str:
         line = procs[n].stdout.readline()  # type: ignore[union-attr]
@@ -147,7 +145,10 @@ def side_by_side_runs(names: Sequence[str], specs: dict[str, dict[str, Any]], th
         procs[n].stdin.flush()  # type: ignore[union-attr]
 
     try:
-        for n in names:
+        for n in names:  # one at a time: no variant's build and warm-up compete with another's
+            code = (preambles or {}).get(n, "") + f"from sphlab.bench_processes import chunk_worker; chunk_worker({specs[n]!r})"
+            procs[n] = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                        stderr=subprocess.PIPE, text=True, bufsize=1, env=(envs or {}).get(n))
             reply(n, "READY")
             os.kill(procs[n].pid, signal.SIGSTOP)
         chunks: dict[str, list[dict[str, Any]]] = {n: [] for n in names}

@@ -26,7 +26,7 @@ import os
 import re
 import time
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, NamedTuple, Sequence
 
 import numpy as np
 import xarray as xr
@@ -41,14 +41,22 @@ SIZES_TG = SIZES_2D  # Taylor-Green: the dam break's sizes
 SIZES_3D = (2e4, 1e5, 2e5)
 O_N_TOLERANCE = 0.25
 ROUNDS = 8  # turns of the side-by-side timing of a series (the largest size advances 8 steps per turn)
-# name -> (environment overrides, load libgomp before sphlab so sphlab's default cannot apply)
-POLICIES: dict[str, tuple[dict[str, str], bool]] = {
-    "package_default": ({}, False),                                    # sphlab sets GOMP_SPINCOUNT=300
-    "spin_10000": ({"GOMP_SPINCOUNT": "10000"}, False),                # the package default until 2026-12-17
-    "passive": ({"OMP_WAIT_POLICY": "PASSIVE"}, True),                 # libgomp: spin count 0
-    "libgomp_default": ({}, True),                                     # libgomp: spin count 300000
-    "passive_env_only": ({"OMP_WAIT_POLICY": "PASSIVE"}, False),       # as a user sets it with sphlab
-    "active": ({"OMP_WAIT_POLICY": "ACTIVE"}, False),                  # a user's choice: never sleep
+class Policy(NamedTuple):
+    """A way to run a 2-thread simulation on a shared machine."""
+    env: dict[str, str]            # environment overrides (libgomp reads them once, when it loads)
+    preload_libgomp: bool          # load libgomp before sphlab, so that sphlab's default cannot apply
+    adapt_threads: bool = False    # the engine's thread governor (build_simulation(adapt_threads=True))
+
+
+POLICIES: dict[str, Policy] = {
+    "package_default": Policy({}, False),                                    # sphlab sets GOMP_SPINCOUNT=300
+    "spin_10000": Policy({"GOMP_SPINCOUNT": "10000"}, False),                # the package default until 2026-12-17
+    "passive": Policy({"OMP_WAIT_POLICY": "PASSIVE"}, True),                 # libgomp: spin count 0
+    "libgomp_default": Policy({}, True),                                     # libgomp: spin count 300000
+    "passive_env_only": Policy({"OMP_WAIT_POLICY": "PASSIVE"}, False),       # as a user sets it with sphlab
+    "active": Policy({"OMP_WAIT_POLICY": "ACTIVE"}, False),                  # a user's choice: never sleep
+    "adaptive": Policy({}, False, True),                                     # the package default's spin, governed
+    "spin_10000_adaptive": Policy({"GOMP_SPINCOUNT": "10000"}, False, True), # a longer spin, governed
 }
 
 
@@ -120,10 +128,10 @@ def wait_idle(need: float, timeout: float) -> float:
     return idle
 
 
-def policy_env(name: str, policies: dict[str, tuple[dict[str, str], bool]] | None = None) -> dict[str, str]:
+def policy_env(name: str, policies: dict[str, Policy] | None = None) -> dict[str, str]:
     """This process's environment with the wait-policy variables controlled for ``name``."""
     env = {k: v for k, v in os.environ.items() if k not in ("GOMP_SPINCOUNT", "OMP_WAIT_POLICY", "OMP_NUM_THREADS")}
-    return {**env, **(POLICIES if policies is None else policies)[name][0], "OMP_DISPLAY_ENV": "VERBOSE"}
+    return {**env, **(POLICIES if policies is None else policies)[name].env, "OMP_DISPLAY_ENV": "VERBOSE"}
 
 
 def spin_survey(spin_counts: Sequence[str], sizes: Sequence[float], threads: int = 2, repeats: int = 2,
@@ -131,7 +139,7 @@ def spin_survey(spin_counts: Sequence[str], sizes: Sequence[float], threads: int
     """``--spin-survey``: the policy check for a list of GOMP_SPINCOUNT values at each size
     (``steps``: per repeat, default :func:`sphlab.bench.default_steps`); prints the unloaded /
     loaded wall times (the table behind the package's default) and returns the records per count."""
-    policies = {f"spin_{c}": ({"GOMP_SPINCOUNT": c}, False) for c in spin_counts}
+    policies = {f"spin_{c}": Policy({"GOMP_SPINCOUNT": c}, False) for c in spin_counts}
     found: dict[str, list[dict[str, Any]]] = {c: [] for c in spin_counts}
     for size in sizes:
         records = shared_machine(size, steps or bench.default_steps(int(size), False), threads, repeats,
@@ -146,7 +154,7 @@ def spin_survey(spin_counts: Sequence[str], sizes: Sequence[float], threads: int
     return found
 
 
-def policy_workers(policies: dict[str, tuple[dict[str, str], bool]], spec: dict[str, Any]
+def policy_workers(policies: dict[str, Policy], spec: dict[str, Any]
                    ) -> tuple[dict[str, dict[str, Any]], dict[str, dict[str, str]], dict[str, str]]:
     """The worker specs (``spec`` on the installed engine), environments and preambles of
     :func:`sphlab.bench_processes.side_by_side_runs` for one process per wait policy; a policy
@@ -154,14 +162,15 @@ def policy_workers(policies: dict[str, tuple[dict[str, str], bool]], spec: dict[
     from sphlab import _engine
 
     names = list(policies)
-    specs = {n: {"extension": _engine.__file__, "physics": {}, **spec, "variant": n} for n in names}
+    specs = {n: {"extension": _engine.__file__, "physics": {}, **spec, "variant": n,
+                 "adapt_threads": policies[n].adapt_threads} for n in names}
     envs = {n: policy_env(n, policies) for n in names}
-    preambles = {n: "import ctypes; ctypes.CDLL('libgomp.so.1'); " if policies[n][1] else "" for n in names}
+    preambles = {n: "import ctypes; ctypes.CDLL('libgomp.so.1'); " if policies[n].preload_libgomp else "" for n in names}
     return specs, envs, preambles
 
 
 def shared_machine(size: float, steps: int, threads: int, repeats: int, wait: float = 0.0,
-                   policies: dict[str, tuple[dict[str, str], bool]] | None = None) -> list[dict[str, Any]]:
+                   policies: dict[str, Policy] | None = None) -> list[dict[str, Any]]:
     """Slowdown with the other core busy, for every policy. Each policy runs in its own persistent
     subprocess (libgomp reads the policy once, when it loads), and all are advanced side by side
     (:func:`sphlab.bench_processes.side_by_side_runs`, 2 x ``repeats`` x ``steps`` steps each in 8
@@ -185,9 +194,10 @@ def shared_machine(size: float, steps: int, threads: int, repeats: int, wait: fl
     for name in names:
         quiet, busy = unloaded[name][str(threads)], loaded[name][str(threads)]
         spin = re.findall(r"GOMP_SPINCOUNT = '(\d+)'", unloaded[name]["stderr"])
-        preload = policies[name][1]
+        preload = policies[name].preload_libgomp
         rec = {"policy": name, "effective_spincount": int(spin[0]) if spin else -1,
-               "env": json.dumps(policies[name][0]), "preloaded_libgomp": int(preload),
+               "env": json.dumps(policies[name].env), "preloaded_libgomp": int(preload),
+               "adapt_threads": int(policies[name].adapt_threads),
                "particles": quiet["particles"], "threads": threads, "steps": quiet["steps"],
                "unloaded_wall_time": quiet["wall_time"], "loaded_wall_time": busy["wall_time"],
                "load_1min": quiet["load_1min"], "idle_cpus_unloaded": idle, "idle_cpus_loaded": idle_loaded,
@@ -201,7 +211,7 @@ def shared_machine(size: float, steps: int, threads: int, repeats: int, wait: fl
 
 
 def policy_rounds(rounds: int, out: Path, steps: int = 200, chunk_steps: int = 20,
-                  policies: dict[str, tuple[dict[str, str], bool]] | None = None,
+                  policies: dict[str, Policy] | None = None,
                   scene: dict[str, Any] | None = None) -> list[dict[str, Any]]:
     """``--policy-rounds``: the matched DualSPHysics case at 1 and 2 threads under every wait
     policy, side by side (:func:`sphlab.bench_processes.side_by_side_runs`), ``rounds`` times in a
@@ -236,7 +246,7 @@ def policy_rounds(rounds: int, out: Path, steps: int = 200, chunk_steps: int = 2
                    f"{steps} steps of 1 and 2 threads per policy and round, side by side in chunks of {chunk_steps}; "
                    f"`python -m sphlab.bench_scaling --policy-rounds {rounds}`\n\n" + "\n".join(md) + "\n")
         write_text(out / "bench" / "policy_rounds.json",
-                   json.dumps({"policies": {n: policies[n][0] for n in names}, "rounds": rows}, indent=1))
+                   json.dumps({"policies": {n: policies[n]._asdict() for n in names}, "rounds": rows}, indent=1))
     return rows
 
 

@@ -60,14 +60,14 @@ class TimedVariant:
     """One benchmark variant's simulations (``copies`` of them, 1 thread each, when copies > 1),
     built and warmed up, and the wall time of their timed steps so far."""
 
-    def __init__(self, scene: Scene, threads: int, copies: int, warmup: int) -> None:
+    def __init__(self, scene: Scene, threads: int, copies: int, warmup: int, adapt_threads: bool = False) -> None:
         if copies > 1 and threads != 1:
             raise ValueError(f"copies = {copies} runs 1-thread simulations side by side: threads must be 1, "
                              f"not {threads}")
         gc.collect()
         self.scene, self.threads, self.copies = scene, threads, copies
         self.load, rss0 = os.getloadavg()[0], rss_bytes()
-        self.sims = [build_simulation(scene, threads).simulation for _ in range(copies)]
+        self.sims = [build_simulation(scene, threads, adapt_threads).simulation for _ in range(copies)]
         self.guess = scene.physics.courant * scene.smoothing_length / scene.physics.sound_speed_value  # before step 1
         for sim in self.sims:
             run_steps(sim, warmup, self.guess)
@@ -100,6 +100,7 @@ class TimedVariant:
         """The timed steps so far as a benchmark record; frees the simulations."""
         sim, after = self.sims[0], self.sims[0].timings()
         n, done, wall, copies = len(sim.fields()["position"]), sim.step - self.first_step, self.wall, self.copies
+        reduced = sim.thread_counts()["reduced_thread_steps"]  # adapt_threads runs: steps below the full count
         cores = self.threads * copies
         self.sims.clear()
         gc.collect()
@@ -110,7 +111,7 @@ class TimedVariant:
                 "cost_ns_fluid": 1e9 * wall / (copies * fluid * done),
                 "peak_rss_per_particle": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0 / n,
                 "rss_increase_per_particle": self.rss / n, "integrator": self.scene.physics.integrator,
-                "load_1min": self.load, "cpu_share": self.cpu / (wall * cores)}
+                "load_1min": self.load, "cpu_share": self.cpu / (wall * cores), "reduced_thread_steps": reduced}
 
 
 def time_case(scene: Scene, threads: int, steps: int, warmup: int, copies: int = 1) -> dict[str, Any]:

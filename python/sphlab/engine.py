@@ -120,7 +120,7 @@ def _zone(scene: Scene, boundary):
     return zone
 
 
-def make_config(scene: Scene, threads: int):
+def make_config(scene: Scene, threads: int, adapt_threads: bool = False):
     dim = scene.dimension
     p = scene.physics
     cfg = _engine.SimConfig2D() if dim == 2 else _engine.SimConfig3D()
@@ -167,6 +167,7 @@ def make_config(scene: Scene, threads: int):
     cfg.dt_min = p.dt_min
     cfg.max_density_deviation = p.max_density_deviation
     cfg.threads = threads
+    cfg.adapt_threads = adapt_threads
     return cfg
 
 
@@ -185,9 +186,11 @@ def default_threads() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
-def build_simulation(scene: Scene, threads: int | None = None) -> EngineHandle:
+def build_simulation(scene: Scene, threads: int | None = None, adapt_threads: bool = False) -> EngineHandle:
     """Validate ``scene`` and construct the engine simulation (particles in scene order).
-    ``threads``: OpenMP threads, default :func:`default_threads`."""
+    ``threads``: OpenMP threads, default :func:`default_threads`. ``adapt_threads``: let the run
+    use fewer of them while other processes share its cores (the engine's thread governor; the
+    results do not depend on the thread count)."""
     scene.validate()
     dim = scene.dimension
     threads = int(threads or default_threads())
@@ -239,7 +242,7 @@ def build_simulation(scene: Scene, threads: int | None = None) -> EngineHandle:
     masses[n_regular:] = density[n_regular:] * scene.particle_spacing ** dim  # volume dx^Dim at the inlet density
     sim_cls = _engine.Simulation2D if dim == 2 else _engine.Simulation3D
     try:
-        sim = sim_cls(make_config(scene, threads), position, np.ascontiguousarray(np.concatenate(vel)), density,
+        sim = sim_cls(make_config(scene, threads, adapt_threads), position, np.ascontiguousarray(np.concatenate(vel)), density,
                       masses, np.concatenate(kind), np.concatenate(body), bodies)
         for b in scene.open_boundaries:
             sim.add_open_boundary(_zone(scene, b))

@@ -65,6 +65,8 @@ struct SimConfig {
     Real max_density_deviation = 0.3;  // |rho/rho0 - 1| beyond this stops the run
 
     int threads = 0;  // 0: OpenMP default
+    // Let the run use fewer threads while other processes share its cores (core/thread_governor.hpp).
+    bool adapt_threads = false;
 };
 
 }  // namespace sphlab

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -11,6 +12,7 @@
 #include "sphlab/boundaries/open_boundary.hpp"
 #include "sphlab/core/config.hpp"
 #include "sphlab/core/particles.hpp"
+#include "sphlab/core/thread_governor.hpp"
 #include "sphlab/equations/equation_of_state.hpp"
 #include "sphlab/neighbours/cell_list.hpp"
 #include "sphlab/probes/probes.hpp"
@@ -97,6 +99,10 @@ public:
 
     // Wall-clock seconds spent per phase since construction.
     struct Timings { double sort = 0, interaction = 0, integration = 0, probes = 0, open_boundaries = 0; } timings;
+    // The thread count of adapt_threads runs (SimConfig::adapt_threads), null otherwise; steps
+    // run with fewer threads than the full count since construction.
+    const ThreadGovernor* thread_governor() const { return governor_.has_value() ? &*governor_ : nullptr; }
+    std::int64_t reduced_thread_steps() const { return reduced_thread_steps_; }
     // Sorts by cell since construction (with a neighbour skin, fewer than steps).
     std::int64_t sort_count() const { return sorts_; }
 
@@ -148,6 +154,9 @@ private:
     void shift_particle(std::ptrdiff_t i, Real dt);
     void update_open_boundaries();
     void extrapolate_buffers();
+    int team_size() const;
+    void start_governed_call();
+    void govern_threads();
 
     SimConfig<Dim> config_;
     ParticleSet<Dim> ps_;
@@ -174,6 +183,13 @@ private:
     std::vector<LayerForceGroup<Dim>> layer_forces_;
     BodyForceSeries<Dim> body_forces_;
     DiagnosticSeries<Dim> diagnostic_series_;
+    std::optional<ThreadGovernor> governor_;
+    // The governor's clock counts only time spent advancing, so time away from advance (the
+    // caller's own work between calls) neither ends a probe interval nor dilutes a window.
+    double governor_clock_ = 0.0;          // s advanced so far
+    double governor_clock_offset_ = 0.0;   // governor clock - omp_get_wtime() during this advance call
+    double governor_last_step_wall_ = -1e300;  // omp_get_wtime() at the last governed step
+    std::int64_t reduced_thread_steps_ = 0;
 };
 
 extern template class Simulation<2>;
