@@ -162,7 +162,8 @@ def test_policy_rounds_time_each_policy_at_one_and_two_threads(tmp_path, capsys)
     its speed-ups to the report, rewritten after every round."""
     import json
 
-    pol = {"spin_0": ({"GOMP_SPINCOUNT": "0"}, False), "active": ({"OMP_WAIT_POLICY": "ACTIVE"}, False)}
+    pol = {"spin_0": bench_scaling.Policy({"GOMP_SPINCOUNT": "0"}, False),
+           "adaptive": bench_scaling.Policy({}, False, adapt_threads=True)}
     rows = bench_scaling.policy_rounds(2, tmp_path, steps=6, chunk_steps=3, policies=pol,
                                        scene={"resolution": 8, "inviscid": False, "dim": 2})
     assert len(rows) == 2
@@ -173,7 +174,8 @@ def test_policy_rounds_time_each_policy_at_one_and_two_threads(tmp_path, capsys)
             assert r["speedup"] == pytest.approx(r["wall_1"] / r["wall_2"])
             assert 0 < r["cpu_share_2"] <= 1.2
     saved = json.loads((tmp_path / "bench" / "policy_rounds.json").read_text())
-    assert saved["policies"] == {n: pol[n][0] for n in pol} and len(saved["rounds"]) == 2
+    assert saved["policies"] == {n: pol[n]._asdict() for n in pol} and len(saved["rounds"]) == 2
+    assert saved["policies"]["adaptive"]["adapt_threads"] is True
     table = (tmp_path / "bench" / "policy_rounds.md").read_text()
     assert sum(line.startswith("| ") for line in table.splitlines()) == 3  # the header and 2 rounds
     assert "2-thread speed-up" in capsys.readouterr().out

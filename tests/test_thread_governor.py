@@ -3,6 +3,8 @@ decisions from given run-queue waits, exactly, and an adaptive run's results aga
 
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 import pytest
 
@@ -113,8 +115,8 @@ def test_an_adaptive_run_matches_a_fixed_one_bitwise():
     """The thread count never changes a result (tests/test_determinism.py), so a run that may
     change it mid-run ends in the fixed run's state; one thread has nothing to adapt."""
     scene = hydrostatic_tank(dx=0.02, end_time=0.05, sound_coefficient=20.0)
-    fixed = build_simulation(scene, 2).simulation
-    adaptive = build_simulation(scene, 2, adapt_threads=True).simulation
+    fixed = build_simulation(scene, 2, adapt_threads=False).simulation
+    adaptive = build_simulation(scene, 2).simulation  # adaptive by default
     for sim in (fixed, adaptive):
         sim.advance(0.05)
     counts = adaptive.thread_counts()
@@ -124,4 +126,25 @@ def test_an_adaptive_run_matches_a_fixed_one_bitwise():
     assert fixed.thread_counts()["adaptive"] is False
     for name in ("position", "velocity", "density"):
         assert np.array_equal(fixed.fields()[name], adaptive.fields()[name]), name
-    assert build_simulation(scene, 1, adapt_threads=True).simulation.thread_counts()["adaptive"] is False
+    assert build_simulation(scene, 1).simulation.thread_counts()["adaptive"] is False
+
+
+def test_runs_adapt_by_default_and_record_it(tmp_path):
+    """run() governs its threads unless told not to (the CLI's --fixed-threads); the Dataset says
+    which, and how often the count was cut."""
+    from sphlab import cli
+    from sphlab.run import run
+
+    scene = hydrostatic_tank(dx=0.04, end_time=0.01, sound_coefficient=20.0)
+    reported = _engine.thread_run_queue_wait() >= 0
+    governed = run(scene, threads=2, progress=False)
+    fixed = run(scene, threads=2, progress=False, adapt_threads=False)
+    assert governed.attrs["adapt_threads"] == int(reported) and fixed.attrs["adapt_threads"] == 0
+    assert fixed.attrs["thread_reductions"] == fixed.attrs["reduced_thread_steps"] == 0
+    assert 0 <= governed.attrs["reduced_thread_steps"] <= governed.attrs["steps"]
+    for name, var in fixed.data_vars.items():
+        assert np.array_equal(governed[name].values, var.values, equal_nan=True), name
+    parser = argparse.ArgumentParser()
+    cli._run_options(parser)
+    assert parser.parse_args(["dambreak", "--fixed-threads"]).fixed_threads is True
+    assert parser.parse_args(["dambreak"]).fixed_threads is False

@@ -59,7 +59,7 @@ def compare(names: Sequence[str], case: str, size: float, threads: int | Sequenc
     counts = [threads] if isinstance(threads, int) else list(threads)
     scenes = {n: with_physics(case_scene(case, size), dict(VARIANTS[n].physics)) for n in names}
     runs = [(n, t, 1) for t in counts for n in names] + [(names[0], 1, t) for t in counts if len(counts) > 1 and t > 1]
-    sims = [[build_simulation(scenes[n], t).simulation for _ in range(c)] for n, t, c in runs]
+    sims = [[build_simulation(scenes[n], t, adapt_threads=False).simulation for _ in range(c)] for n, t, c in runs]
     scene = scenes[names[0]]
     dt0 = scene.physics.courant * scene.smoothing_length / scene.physics.sound_speed_value  # acoustic limit
     end = scene.end_time if case in ("peer", "taylor_green") else steps * dt0

@@ -121,7 +121,7 @@ def time_run(scene: Scene, threads: int, warmup: int, steps: int) -> dict[str, A
     """Build a fresh simulation, take ``warmup`` steps, then time ``steps`` more."""
     gc.collect()
     load = os.getloadavg()[0]
-    sim = build_simulation(scene, threads).simulation
+    sim = build_simulation(scene, threads, adapt_threads=False).simulation
     guess = time_step_guess(scene)
 
     def run_steps(k: int) -> None:

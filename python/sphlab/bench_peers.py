@@ -181,7 +181,7 @@ def run_sphlab(scene: Scene, threads: int) -> dict[str, Any]:
     """Advance ``scene`` to its end in one call (as PySPH's solver loop: no output chunks); the
     Taylor-Green L1 velocity error from the final fluid state."""
     load, start = os.getloadavg()[0], time.perf_counter()
-    sim = build_simulation(scene, threads).simulation
+    sim = build_simulation(scene, threads, adapt_threads=False).simulation
     begin = time.perf_counter()
     sim.advance(scene.end_time)
     wall = time.perf_counter() - begin

@@ -57,7 +57,8 @@ def _cmd_study(args) -> int:
         return 2
     results = study.run_study(args.name, args.preset, args.out, threads=args.threads,
                               overrides=overrides, progress=not args.no_progress, force=args.force,
-                              scheduler=args.scheduler, checkpoint_every=args.checkpoint_every)
+                              scheduler=args.scheduler, checkpoint_every=args.checkpoint_every,
+                              adapt_threads=not args.fixed_threads)
     _print_comparison(results["comparison"], args.out, args.name)
     return 0
 
@@ -83,7 +84,7 @@ def _run_sweep(name: str, preset: str, axes: dict, overrides: dict, args) -> int
 
     ds = run_sweep(Sweep(name, preset, axes, overrides), out=args.out, scheduler=args.scheduler,
                    workers=getattr(args, "workers", None), threads_per_case=args.threads,
-                   progress=not args.no_progress, force=args.force)
+                   progress=not args.no_progress, force=args.force, adapt_threads=not args.fixed_threads)
     print(f"{ds.attrs['cases_done']} cases done, {ds.attrs['cases_failed']} failed; "
           f"merged results in {args.out}/{name}/sweep.nc")
     return 1 if ds.attrs["cases_failed"] else 0
@@ -159,6 +160,9 @@ def _run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", default="quick")
     p.add_argument("--out", default="results")
     p.add_argument("--threads", type=int, default=None, help="engine threads (per case in a sweep)")
+    p.add_argument("--fixed-threads", action="store_true",
+                   help="keep the thread count fixed (by default a run uses fewer threads while other "
+                        "processes share its cores; results are the same bitwise)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a preset parameter (JSON value)")
     p.add_argument("--case", default=None, help="shorthand for --set case=CASE (studies with several cases, e.g. jet)")

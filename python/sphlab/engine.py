@@ -186,11 +186,12 @@ def default_threads() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
-def build_simulation(scene: Scene, threads: int | None = None, adapt_threads: bool = False) -> EngineHandle:
+def build_simulation(scene: Scene, threads: int | None = None, adapt_threads: bool = True) -> EngineHandle:
     """Validate ``scene`` and construct the engine simulation (particles in scene order).
     ``threads``: OpenMP threads, default :func:`default_threads`. ``adapt_threads``: let the run
-    use fewer of them while other processes share its cores (the engine's thread governor; the
-    results do not depend on the thread count)."""
+    use fewer of them while other processes share its cores (the engine's thread governor,
+    ``engine/include/sphlab/core/thread_governor.hpp``; results do not depend on the thread
+    count). False keeps the count fixed, as the benchmarks that time a given count do."""
     scene.validate()
     dim = scene.dimension
     threads = int(threads or default_threads())

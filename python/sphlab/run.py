@@ -194,7 +194,10 @@ class _Recorder:
         steps = int(sim.step)
         n = len(sim.fields()["position"])
         timings = sim.timings()
+        counts = sim.thread_counts()
         ds.attrs.update(provenance_attrs(scene.parameters, h.threads, wall_time, extra={
+            "adapt_threads": int(counts["adaptive"]), "thread_reductions": counts["reductions"],
+            "reduced_thread_steps": counts["reduced_thread_steps"],
             "scene": scene.name, "dimension": dim, "particle_count": n,
             "fluid_count": int(sum(len(f.points) for f in scene.fluids)),
             "particle_spacing": scene.particle_spacing, "smoothing_length": scene.smoothing_length,
@@ -210,7 +213,7 @@ class _Recorder:
 
 def run(scene: Scene, threads: int | None = None, progress: bool = True, checkpoint_every: float | None = None,
         checkpoint_path: str | Path | None = None, resume_from: str | Path | None = None,
-        checkpoint_meta: dict | None = None) -> xr.Dataset:
+        checkpoint_meta: dict | None = None, adapt_threads: bool = True) -> xr.Dataset:
     """Run ``scene`` to its end time and return the results Dataset.
 
     The engine advances in chunks ending at the first step past each time of a fixed grid
@@ -220,12 +223,16 @@ def run(scene: Scene, threads: int | None = None, progress: bool = True, checkpo
     chunk end past each interval; ``resume_from`` continues from such a file, bitwise-identically
     for the same thread count.
 
+    ``adapt_threads`` (default): the engine uses fewer threads while other processes share its
+    cores (:func:`sphlab.engine.build_simulation`); the results are the same bitwise, and the
+    attributes ``adapt_threads``, ``thread_reductions`` and ``reduced_thread_steps`` say what it did.
+
     On a blow-up, raises :class:`~sphlab.errors.BlowUpError` whose ``partial`` attribute holds the
     Dataset of everything recorded up to the last good state.
     """
     from sphlab import checkpoint as ckpt
 
-    handle = build_simulation(scene, threads)
+    handle = build_simulation(scene, threads, adapt_threads)
     sim = handle.simulation
     rec = _Recorder(handle)
     end = float(scene.end_time)

@@ -112,8 +112,9 @@ def load_references(study: ModuleType, name: str) -> dict[str, xr.Dataset]:
 def run_study(name: str, preset: str = "quick", out: str | Path = "results", threads: int | None = None,
               overrides: dict[str, Any] | None = None, progress: bool = True, force: bool = False,
               make_figures: bool = True, scheduler: str | None = None, checkpoint_every: float | None = None,
-              resume_from: str | Path | None = None) -> dict[str, xr.Dataset]:
+              resume_from: str | Path | None = None, adapt_threads: bool = True) -> dict[str, xr.Dataset]:
     """build -> run -> analyse -> compare -> figures; returns raw, derived and comparison.
+    ``adapt_threads``: as :func:`sphlab.run.run`.
 
     A preset listed in the study's ``SWEEPS`` runs as a dask sweep over those axes instead
     (:func:`run_grid`), on ``scheduler`` if given.
@@ -122,14 +123,15 @@ def run_study(name: str, preset: str = "quick", out: str | Path = "results", thr
     axes = sweep_axes(study, preset, overrides)
     if axes:
         return run_grid(name, preset, out, axes, overrides, scheduler=scheduler, threads=threads,
-                        progress=progress, force=force, make_figures=make_figures)
+                        progress=progress, force=force, make_figures=make_figures, adapt_threads=adapt_threads)
     params = parameters(study, preset, overrides, force)
     scene = study.build(params)
     scene.parameters = {**params, **scene.parameters}
     outdir = Path(out) / name
     meta = {"study": name, "preset": preset, "overrides": dict(overrides or {}), "threads": threads, "force": force}
     raw = run(scene, threads=threads, progress=progress, checkpoint_every=checkpoint_every,
-              checkpoint_path=outdir / "checkpoint.nc", resume_from=resume_from, checkpoint_meta=meta)
+              checkpoint_path=outdir / "checkpoint.nc", resume_from=resume_from, checkpoint_meta=meta,
+              adapt_threads=adapt_threads)
     io.write_dataset(raw, outdir / "raw.nc")
     if "snapshot_time" in raw.coords:
         io.export_snapshots_vtk(raw, outdir / "vtk")  # open vtk/particles.vtk.series in ParaView
@@ -165,14 +167,14 @@ def resume(directory: str | Path, progress: bool = True) -> dict[str, xr.Dataset
 
 def run_grid(name: str, preset: str, out: str | Path, axes: dict[str, list], overrides: dict[str, Any] | None = None,
              scheduler: str | None = None, threads: int | None = None, progress: bool = True, force: bool = False,
-             make_figures: bool = True) -> dict[str, xr.Dataset]:
+             make_figures: bool = True, adapt_threads: bool = True) -> dict[str, xr.Dataset]:
     """Run the study over ``axes`` as one sweep, then its grid-level ``analyse_sweep`` ->
     ``compare_sweep`` -> ``figures_sweep``; the merged sweep is the "raw" result."""
     from sphlab.sweep import Sweep, run_sweep
 
     study = load(name)
     merged = run_sweep(Sweep(name, preset, axes, dict(overrides or {})), out=out, scheduler=scheduler,
-                       threads_per_case=threads, progress=progress, force=force)
+                       threads_per_case=threads, progress=progress, force=force, adapt_threads=adapt_threads)
     outdir = Path(out) / name
     derived = study.analyse_sweep(merged)
     derived.attrs.update(preset=preset, result_kind="sweep", wall_time_s=merged.attrs.get("wall_time_s", 0.0),

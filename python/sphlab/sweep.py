@@ -118,7 +118,7 @@ def _failure(err: BaseException) -> dict[str, str]:
 
 
 def run_case(study: str, preset: str, params: dict[str, Any], case_dir: str | Path,
-             threads: int | None = None) -> Path:
+             threads: int | None = None, adapt_threads: bool = True) -> Path:
     """Run one case and write ``derived.nc``, ``comparison.nc`` and, last, ``case.json`` into
     ``case_dir`` (all atomically); returns ``case_dir``. Particle snapshots are dropped from
     ``derived.nc``. Never raises for a failing case: ``case.json`` then has status ``"failed"``
@@ -131,7 +131,7 @@ def run_case(study: str, preset: str, params: dict[str, Any], case_dir: str | Pa
         mod = _study.load(study)
         scene = mod.build(params)
         scene.parameters = {**params, **scene.parameters}
-        raw = run(scene, threads=threads, progress=False)
+        raw = run(scene, threads=threads, progress=False, adapt_threads=adapt_threads)
         derived = mod.analyse(raw)
         keep = {k: raw.attrs[k] for k in ("wall_time_s", "particle_count", "steps", "particle_steps_per_s",
                                           "threads", "git_commit") if k in raw.attrs}
@@ -291,7 +291,7 @@ def _connect(scheduler: str, timeout: float = 8.0) -> Any:
 def run_sweep(sweep: Sweep, out: str | Path = "results", scheduler: str | None = None,
               workers: int | None = None, threads_per_case: int | None = None, progress: bool = True,
               processes: bool = True, on_case_done: Callable[[str], None] | None = None,
-              retry_failed: bool = True, force: bool = False) -> xr.Dataset:
+              retry_failed: bool = True, force: bool = False, adapt_threads: bool = True) -> xr.Dataset:
     """Run the missing cases of ``sweep``, merge all cases and write ``OUT/<study>/sweep.nc``.
 
     Without ``scheduler`` a ``LocalCluster`` of ``workers`` single-threaded workers (``processes``:
@@ -300,7 +300,8 @@ def run_sweep(sweep: Sweep, out: str | Path = "results", scheduler: str | None =
     With ``scheduler`` (an address) the cases run on that cluster, ``threads_per_case`` defaulting
     to 1. Cases whose ``case.json`` says "done" are skipped; failed ones are rerun unless
     ``retry_failed`` is False. ``on_case_done(key)`` is called after each computed case (an
-    exception there stops the sweep; finished cases stay cached). Returns the merged Dataset.
+    exception there stops the sweep; finished cases stay cached). ``adapt_threads``: each case's
+    run as :func:`sphlab.run.run`. Returns the merged Dataset.
     """
     from distributed import as_completed
     from tqdm.auto import tqdm
@@ -326,7 +327,7 @@ def run_sweep(sweep: Sweep, out: str | Path = "results", scheduler: str | None =
                 while pending and (limit is None or len(futures) < limit):
                     i = pending.pop(0)
                     fut = client.submit(run_case, sweep.study, sweep.preset, params[i], str(dirs[i]), threads,
-                                        pure=False)
+                                        adapt_threads, pure=False)
                     futures[fut] = i
                     ac.add(fut)
                 counts["running"] = min(len(futures), sum(client.nthreads().values()))
