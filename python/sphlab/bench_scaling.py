@@ -255,6 +255,9 @@ SCALING_VARS = ("particles", "fluid_particles", "threads", "steps", "wall_time",
 IDLE = ("1", "idle CPUs over 0.25 s just before the run (/proc/stat)")
 POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OMP_DISPLAY_ENV)"),
                "preloaded_libgomp": ("1", "1: libgomp loaded before sphlab (its GOMP_SPINCOUNT default did not apply)"),
+               "adapt_threads": ("1", "1: the run may use fewer threads while another process shares a core "
+                                      "(the engine's thread governor)"),
+               "idle_cpu_seconds": ("s", "CPU time the policy's process used between its turns (about 0)"),
                "particles": ("1", "total particles"), "steps": ("1", "timed steps"),
                "unloaded_wall_time": ("s", "wall time, other core idle"),
                "loaded_wall_time": ("s", "wall time, other core running a CPU-burning process"),
@@ -384,10 +387,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     for series, ratio in lin.items():
         verdicts = [f"{x:.3f} {'PASS' if x <= 1 + O_N_TOLERANCE else 'FAIL'}" for x in (ratio, lin_fluid[series])]
         print(f"  {series}: {verdicts[0]} | {verdicts[1]}")
-    print("\n| policy | effective GOMP_SPINCOUNT | unloaded (s) | idle CPUs before | other core busy (s) | slowdown |"
-          "\n|---|---|---|---|---|---|")
+    print("\n| policy | effective GOMP_SPINCOUNT | adapts threads | unloaded (s) | idle CPUs before | other core busy (s)"
+          " | slowdown |\n|---|---|---|---|---|---|---|")
     for p in policies:
-        print(f"| {p['policy']} | {p['effective_spincount']} | {p['unloaded_wall_time']:.3f} | "
+        print(f"| {p['policy']} | {p['effective_spincount']} | {'yes' if p['adapt_threads'] else 'no'} | "
+              f"{p['unloaded_wall_time']:.3f} | "
               f"{p['idle_cpus_unloaded']:.2f} | {p['loaded_wall_time']:.3f} | {p['slowdown']:.2f} |")
     if any(p["idle_cpus_unloaded"] < 1.5 for p in policies):
         print("WARNING: another process held a CPU during an 'unloaded' run, so that baseline was already loaded "
