@@ -15,8 +15,15 @@ from sphlab.scenes import hydrostatic_tank
 WINDOW = 0.05
 
 
+def settings(**kw) -> _engine.ThreadGovernorSettings:
+    s = _engine.ThreadGovernorSettings()
+    for k, v in {"window": WINDOW, "contended_fraction": 0.2, "first_probe": 0.5, "longest_probe": 2.0, **kw}.items():
+        setattr(s, k, v)
+    return s
+
+
 def governor(max_threads: int = 2) -> _engine.ThreadGovernor:
-    g = _engine.ThreadGovernor(max_threads, window=WINDOW, contended_fraction=0.2, first_probe=0.5, longest_probe=2.0)
+    g = _engine.ThreadGovernor(max_threads, settings())
     g.observe(0.0, [0.0] * max_threads)  # the first observation only starts a window
     return g
 
@@ -85,30 +92,75 @@ def test_one_thread_per_contended_core():
     assert g.reductions == 1
 
 
-def test_stale_unreported_or_mismatched_windows_decide_nothing():
+def test_unreported_or_mismatched_windows_decide_nothing_and_long_ones_do():
     g = governor()
-    assert g.observe(10.0, [0.0, 9.0]) == 2  # the caller was away 10 s (> 20 windows): rebase only
-    assert g.observe(10.0 + WINDOW, [0.0, -1.0]) == 2  # a thread's wait unreported
-    assert g.observe(10.0 + 2 * WINDOW, [0.0, 0.0]) == 2  # nor compared with an unreported one
-    assert g.observe(10.0 + 3 * WINDOW, [0.0]) == 2  # the team's size does not match the last window's
-    assert g.observe(10.0 + 4 * WINDOW, [0.0, 0.0]) == 2
-    assert g.reductions == 0
-    assert g.observe(10.0 + 5 * WINDOW, [0.0, 0.05]) == 2  # comparable again: the wait counts
-    assert g.observe(10.0 + 6 * WINDOW, [0.0, 0.10]) == 1
+    assert g.observe(30 * WINDOW, [0.0, 0.0]) == 2  # a window of 30 nominal lengths (slow steps) is one window
+    assert g.observe(60 * WINDOW, [0.0, 1.0]) == 2  # contended: the first of two
+    assert g.observe(60 * WINDOW + WINDOW, [0.0, -1.0]) == 2  # a thread's wait unreported: no decision
+    assert g.observe(60 * WINDOW + 2 * WINDOW, [0.0, 1.0]) == 2  # nor compared with an unreported one
+    assert g.observe(60 * WINDOW + 3 * WINDOW, [0.0]) == 2  # the team's size does not match the last window's
+    assert g.observe(60 * WINDOW + 4 * WINDOW, [0.0, 1.0]) == 2
+    assert g.reductions == 0  # the contended window before the gaps does not count towards a cut
+    assert g.observe(60 * WINDOW + 5 * WINDOW, [0.0, 1.05]) == 2
+    assert g.observe(60 * WINDOW + 6 * WINDOW, [0.0, 1.10]) == 1  # two comparable contended windows
+
+
+def test_a_new_window_forgets_the_streak():
+    g = governor()
+    assert g.observe(WINDOW, [0.0, 0.05]) == 2
+    g.start_window(WINDOW, [0.0, 0.05])  # the caller was away
+    assert g.observe(2 * WINDOW, [0.0, 0.10]) == 2  # one in a row again
+    assert g.observe(3 * WINDOW, [0.0, 0.15]) == 1
 
 
 def test_governor_arguments_are_checked():
     with pytest.raises(ValueError, match="max_threads"):
         _engine.ThreadGovernor(0)
     with pytest.raises(ValueError, match="longest_probe"):
-        _engine.ThreadGovernor(2, first_probe=1.0, longest_probe=0.5)
+        _engine.ThreadGovernor(2, settings(first_probe=1.0, longest_probe=0.5))
+    with pytest.raises(ValueError, match="window"):
+        _engine.ThreadGovernor(2, settings(window=0.0))
+    with pytest.raises(ValueError, match="confirm_windows"):
+        _engine.ThreadGovernor(2, settings(confirm_windows=0))
 
 
 def test_the_kernel_reports_this_threads_run_queue_wait():
-    wait = _engine.thread_run_queue_wait()
-    if wait < 0:
-        pytest.skip("no /proc/thread-self/schedstat on this kernel: adapt_threads keeps the count fixed")
-    assert 0.0 <= wait < 1e6
+    if not _engine.kernel_reports_run_queue_waits():
+        pytest.skip("no run-queue times on this kernel: adapt_threads keeps the count fixed")
+    assert 0.0 <= _engine.thread_run_queue_wait() < 1e6
+
+
+def test_a_run_whose_count_changes_every_few_steps_matches_a_fixed_one_bitwise():
+    """With every window counted as contended (contended_fraction <= 0) and short windows, the
+    team is cut and tried again many times in the run; it ends in the fixed run's state."""
+    if not _engine.kernel_reports_run_queue_waits():
+        pytest.skip("no run-queue times on this kernel: adapt_threads keeps the count fixed")
+    scene = hydrostatic_tank(dx=0.02, end_time=0.05, sound_coefficient=20.0)
+    fixed = build_simulation(scene, 2, adapt_threads=False).simulation
+    forced = build_simulation(scene, 2, governor_settings=settings(
+        window=1e-5, contended_fraction=0.0, first_probe=1e-4, longest_probe=1e-4, confirm_windows=1)).simulation
+    for sim in (fixed, forced):
+        sim.advance(0.05)
+    counts = forced.thread_counts()
+    assert counts["reductions"] >= 3 and counts["probes"] >= 3, counts
+    assert 0 < counts["reduced_thread_steps"] < forced.step
+    for name in ("position", "velocity", "density", "pressure"):
+        assert np.array_equal(fixed.fields()[name], forced.fields()[name]), name
+
+
+def test_advance_leaves_the_callers_thread_count_alone():
+    from sphlab import _engine as e
+
+    if not e.kernel_reports_run_queue_waits():
+        pytest.skip("no run-queue times on this kernel")
+    scene = hydrostatic_tank(dx=0.04, end_time=0.01, sound_coefficient=20.0)
+    sim = build_simulation(scene, 2, governor_settings=settings(window=1e-5, contended_fraction=0.0,
+                                                                confirm_windows=1, first_probe=10.0,
+                                                                longest_probe=10.0)).simulation
+    before = e.omp_max_threads()
+    sim.advance(0.01)
+    assert sim.thread_counts()["threads"] == 1  # cut, and no probe within the run
+    assert e.omp_max_threads() == before
 
 
 def test_an_adaptive_run_matches_a_fixed_one_bitwise():
@@ -120,7 +172,7 @@ def test_an_adaptive_run_matches_a_fixed_one_bitwise():
     for sim in (fixed, adaptive):
         sim.advance(0.05)
     counts = adaptive.thread_counts()
-    assert counts["adaptive"] == (_engine.thread_run_queue_wait() >= 0)
+    assert counts["adaptive"] == _engine.kernel_reports_run_queue_waits()
     assert counts["max_threads"] == 2 and counts["threads"] in (1, 2)
     assert 0 <= counts["reduced_thread_steps"] <= adaptive.step
     assert fixed.thread_counts()["adaptive"] is False
@@ -136,7 +188,7 @@ def test_runs_adapt_by_default_and_record_it(tmp_path):
     from sphlab.run import run
 
     scene = hydrostatic_tank(dx=0.04, end_time=0.01, sound_coefficient=20.0)
-    reported = _engine.thread_run_queue_wait() >= 0
+    reported = _engine.kernel_reports_run_queue_waits()
     governed = run(scene, threads=2, progress=False)
     fixed = run(scene, threads=2, progress=False, adapt_threads=False)
     assert governed.attrs["adapt_threads"] == int(reported) and fixed.attrs["adapt_threads"] == 0

@@ -46,7 +46,8 @@ void bind_config_dim(py::module_& m, const std::string& suffix) {
         .def_readwrite("dt_max", &C::dt_max)
         .def_readwrite("max_density_deviation", &C::max_density_deviation)
         .def_readwrite("threads", &C::threads)
-        .def_readwrite("adapt_threads", &C::adapt_threads);
+        .def_readwrite("adapt_threads", &C::adapt_threads)
+        .def_readwrite("thread_governor", &C::thread_governor);
 
     using M = Motion<Dim>;
     py::class_<M>(m, ("Motion" + suffix).c_str(), "Prescribed rigid motion x(t) = c + d(t) + R(t)(x0 - c).")

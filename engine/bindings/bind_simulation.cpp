@@ -133,8 +133,8 @@ void bind_simulation_dim(py::module_& m, const std::string& suffix) {
             out["reduced_thread_steps"] = s.reduced_thread_steps();
             return out;
         }, "The thread count now and, with adapt_threads, how often it was cut and tried again and how "
-           "many steps ran below the full count ('adaptive' is False where the kernel reports no "
-           "run-queue times or the run has one thread).")
+           "many steps ran below the full count ('adaptive' is False without adapt_threads, with one "
+           "thread, or where the kernel reports no run-queue times).")
         .def("add_open_boundary", &S::add_open_boundary, py::arg("zone"),
              "Add an inlet or outlet; its buffer particles (kind inflow) must be part of the particle set.")
         .def("open_boundary_counters", [](const S& s) {

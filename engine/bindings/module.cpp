@@ -17,8 +17,8 @@ PYBIND11_MODULE(_engine, m) {
           "(benchmarks and tests; results are the same bitwise). ValueError if unavailable.");
     sphlab::bindings::bind_kernels(m);
     sphlab::bindings::bind_neighbours(m);
+    sphlab::bindings::bind_threads(m);  // before the config, which holds the governor's settings
     sphlab::bindings::bind_config(m);
     sphlab::bindings::bind_boundaries(m);
     sphlab::bindings::bind_simulation(m);
-    sphlab::bindings::bind_threads(m);
 }

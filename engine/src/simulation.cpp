@@ -10,6 +10,7 @@
 
 #include "sphlab/core/parallel.hpp"
 #include "sphlab/core/require.hpp"
+#include "sphlab/core/run_queue_wait.hpp"
 #include "sphlab/equations/shifting.hpp"
 #include "sphlab/kernels/with_kernel.hpp"
 #include "sphlab/solver/dispatch.hpp"
@@ -122,7 +123,8 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
         ps_.density_previous = ps_.density;
     }
     // Without the kernel's run-queue times there is nothing to adapt to: the count stays fixed.
-    if (c.adapt_threads && team_size() > 1 && thread_run_queue_wait() >= 0.0) governor_.emplace(team_size());
+    if (c.adapt_threads && team_size() > 1 && kernel_reports_run_queue_waits())
+        governor_.emplace(team_size(), c.thread_governor);
 }
 
 template <int Dim>
@@ -150,6 +152,10 @@ void Simulation<Dim>::govern_threads() {
     const int team = governor_->threads();
     const int next = governor_->observe(now, team_run_queue_waits(team));
     if (next != team) {
+        // A cut leaves the spare threads docked in libgomp's pool, where OMP_WAIT_POLICY=ACTIVE
+        // would keep them spinning on the contended core: release the pool (the next larger team
+        // starts new threads).
+        if (next < team) omp_pause_resource_all(omp_pause_soft);
         omp_set_num_threads(next);
         governor_->start_window(now, team_run_queue_waits(next));
     }
@@ -246,6 +252,11 @@ template <int Dim>
 void Simulation<Dim>::advance(Real t_end, Real stop_at) {
     require(std::isfinite(t_end) && t_end >= time_, "t_end", "must be finite and not before the current time");
     require(std::isfinite(stop_at) && stop_at >= t_end, "stop_at", "must be finite and not before t_end");
+    // The caller's own OpenMP work after this call keeps the caller's thread count.
+    struct RestoreThreadCount {
+        int threads = omp_get_max_threads();
+        ~RestoreThreadCount() { omp_set_num_threads(threads); }
+    } restore_thread_count;
     if (governor_) start_governed_call();
     else if (config_.threads > 0) omp_set_num_threads(config_.threads);
     // Scenes that sort only when due start every call from a fresh sort, so a run resumed here

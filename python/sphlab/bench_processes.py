@@ -86,9 +86,10 @@ def with_physics(scene: Any, physics: dict[str, Any]) -> Any:
 
 def chunk_worker(spec: dict[str, Any]) -> None:
     """Subprocess side of :func:`side_by_side_runs`: build the scene's simulation (:func:`timed_scene`)
-    at every thread count, warm them up, print READY, then for each line
-    "THREADS STEPS" on stdin advance that simulation STEPS steps and print its wall time; an empty
-    line ends it, with the records on a RESULT line."""
+    at every thread count (with the engine's thread governor where ``spec["adapt_threads"]``),
+    warm them up, print READY, then for each line "THREADS STEPS" on stdin advance that simulation
+    STEPS steps and print its wall time; an empty line ends it, with the records on a RESULT line
+    (per thread count, and ``idle_cpu_seconds``: the process's CPU time between its turns)."""
     load_engine(spec["extension"])
     from sphlab.bench_timing import TimedVariant, cpu_seconds  # after load_engine: the variant's engine
 
@@ -139,16 +140,17 @@ def side_by_side_runs(names: Sequence[str], specs: dict[str, dict[str, Any]], th
             raise RuntimeError(f"worker {n}: expected {tag}, got {line!r} (exit {procs[n].poll()}):\n{err[-3000:]}")
         return line[len(tag):].strip()
 
-    def send(n: str, line: str) -> None:
-        os.kill(procs[n].pid, signal.SIGCONT)
+    def send(n: str, line: str) -> None:  # the line waits in the pipe; then the worker goes on
         procs[n].stdin.write(line + "\n")  # type: ignore[union-attr]
         procs[n].stdin.flush()  # type: ignore[union-attr]
+        os.kill(procs[n].pid, signal.SIGCONT)
 
     try:
         for n in names:  # one at a time: no variant's build and warm-up compete with another's
             code = (preambles or {}).get(n, "") + f"from sphlab.bench_processes import chunk_worker; chunk_worker({specs[n]!r})"
             procs[n] = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                        stderr=subprocess.PIPE, text=True, bufsize=1, env=(envs or {}).get(n))
+                                        stderr=subprocess.PIPE, text=True, bufsize=1, env=(envs or {}).get(n),
+                                        start_new_session=True)  # a terminal's Ctrl-Z / fg does not resume it
             reply(n, "READY")
             os.kill(procs[n].pid, signal.SIGSTOP)
         chunks: dict[str, list[dict[str, Any]]] = {n: [] for n in names}

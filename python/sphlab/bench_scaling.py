@@ -41,6 +41,8 @@ SIZES_TG = SIZES_2D  # Taylor-Green: the dam break's sizes
 SIZES_3D = (2e4, 1e5, 2e5)
 O_N_TOLERANCE = 0.25
 ROUNDS = 8  # turns of the side-by-side timing of a series (the largest size advances 8 steps per turn)
+
+
 class Policy(NamedTuple):
     """A way to run a 2-thread simulation on a shared machine."""
     env: dict[str, str]            # environment overrides (libgomp reads them once, when it loads)
@@ -55,8 +57,8 @@ POLICIES: dict[str, Policy] = {
     "libgomp_default": Policy({}, True),                                     # libgomp: spin count 300000
     "passive_env_only": Policy({"OMP_WAIT_POLICY": "PASSIVE"}, False),       # as a user sets it with sphlab
     "active": Policy({"OMP_WAIT_POLICY": "ACTIVE"}, False),                  # a user's choice: never sleep
-    "adaptive": Policy({}, False, True),                                     # the package default's spin, governed
-    "spin_10000_adaptive": Policy({"GOMP_SPINCOUNT": "10000"}, False, True), # a longer spin, governed
+    "adaptive": Policy({}, False, adapt_threads=True),                       # the package default's spin, governed
+    "spin_10000_adaptive": Policy({"GOMP_SPINCOUNT": "10000"}, False, adapt_threads=True),  # a longer spin, governed
 }
 
 

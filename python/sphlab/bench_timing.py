@@ -73,6 +73,7 @@ class TimedVariant:
             run_steps(sim, warmup, self.guess)
         self.rss = (rss_bytes() - rss0) / copies
         self.before, self.first_step = self.sims[0].timings(), self.sims[0].step
+        self.reduced_before = self.sims[0].thread_counts()["reduced_thread_steps"]
         self.wall = self.cpu = 0.0
 
     def advance(self, steps: int) -> None:
@@ -100,7 +101,8 @@ class TimedVariant:
         """The timed steps so far as a benchmark record; frees the simulations."""
         sim, after = self.sims[0], self.sims[0].timings()
         n, done, wall, copies = len(sim.fields()["position"]), sim.step - self.first_step, self.wall, self.copies
-        reduced = sim.thread_counts()["reduced_thread_steps"]  # adapt_threads runs: steps below the full count
+        # adapt_threads runs: timed steps below the full count
+        reduced = sim.thread_counts()["reduced_thread_steps"] - self.reduced_before
         cores = self.threads * copies
         self.sims.clear()
         gc.collect()

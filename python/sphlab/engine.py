@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -120,7 +121,7 @@ def _zone(scene: Scene, boundary):
     return zone
 
 
-def make_config(scene: Scene, threads: int, adapt_threads: bool = False):
+def make_config(scene: Scene, threads: int, adapt_threads: bool = True, governor_settings: Any = None):
     dim = scene.dimension
     p = scene.physics
     cfg = _engine.SimConfig2D() if dim == 2 else _engine.SimConfig3D()
@@ -168,6 +169,8 @@ def make_config(scene: Scene, threads: int, adapt_threads: bool = False):
     cfg.max_density_deviation = p.max_density_deviation
     cfg.threads = threads
     cfg.adapt_threads = adapt_threads
+    if governor_settings is not None:
+        cfg.thread_governor = governor_settings
     return cfg
 
 
@@ -186,12 +189,14 @@ def default_threads() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
-def build_simulation(scene: Scene, threads: int | None = None, adapt_threads: bool = True) -> EngineHandle:
+def build_simulation(scene: Scene, threads: int | None = None, adapt_threads: bool = True,
+                     governor_settings: Any = None) -> EngineHandle:
     """Validate ``scene`` and construct the engine simulation (particles in scene order).
     ``threads``: OpenMP threads, default :func:`default_threads`. ``adapt_threads``: let the run
     use fewer of them while other processes share its cores (the engine's thread governor,
     ``engine/include/sphlab/core/thread_governor.hpp``; results do not depend on the thread
-    count). False keeps the count fixed, as the benchmarks that time a given count do."""
+    count). False keeps the count fixed, as the benchmarks that time a given count do.
+    ``governor_settings``: an ``_engine.ThreadGovernorSettings`` to tune it (tests, experiments)."""
     scene.validate()
     dim = scene.dimension
     threads = int(threads or default_threads())
@@ -243,7 +248,7 @@ def build_simulation(scene: Scene, threads: int | None = None, adapt_threads: bo
     masses[n_regular:] = density[n_regular:] * scene.particle_spacing ** dim  # volume dx^Dim at the inlet density
     sim_cls = _engine.Simulation2D if dim == 2 else _engine.Simulation3D
     try:
-        sim = sim_cls(make_config(scene, threads, adapt_threads), position, np.ascontiguousarray(np.concatenate(vel)), density,
+        sim = sim_cls(make_config(scene, threads, adapt_threads, governor_settings), position, np.ascontiguousarray(np.concatenate(vel)), density,
                       masses, np.concatenate(kind), np.concatenate(body), bodies)
         for b in scene.open_boundaries:
             sim.add_open_boundary(_zone(scene, b))

@@ -128,7 +128,8 @@ def run_study(name: str, preset: str = "quick", out: str | Path = "results", thr
     scene = study.build(params)
     scene.parameters = {**params, **scene.parameters}
     outdir = Path(out) / name
-    meta = {"study": name, "preset": preset, "overrides": dict(overrides or {}), "threads": threads, "force": force}
+    meta = {"study": name, "preset": preset, "overrides": dict(overrides or {}), "threads": threads, "force": force,
+            "adapt_threads": adapt_threads}
     raw = run(scene, threads=threads, progress=progress, checkpoint_every=checkpoint_every,
               checkpoint_path=outdir / "checkpoint.nc", resume_from=resume_from, checkpoint_meta=meta,
               adapt_threads=adapt_threads)
@@ -162,14 +163,15 @@ def resume(directory: str | Path, progress: bool = True) -> dict[str, xr.Dataset
                                          "it was not written by run_study")
     return run_study(meta["study"], meta["preset"], Path(directory).parent, threads=meta.get("threads"),
                      overrides=meta.get("overrides"), progress=progress, force=bool(meta.get("force")),
-                     resume_from=path)
+                     resume_from=path, adapt_threads=bool(meta.get("adapt_threads", True)))
 
 
 def run_grid(name: str, preset: str, out: str | Path, axes: dict[str, list], overrides: dict[str, Any] | None = None,
              scheduler: str | None = None, threads: int | None = None, progress: bool = True, force: bool = False,
              make_figures: bool = True, adapt_threads: bool = True) -> dict[str, xr.Dataset]:
     """Run the study over ``axes`` as one sweep, then its grid-level ``analyse_sweep`` ->
-    ``compare_sweep`` -> ``figures_sweep``; the merged sweep is the "raw" result."""
+    ``compare_sweep`` -> ``figures_sweep``; the merged sweep is the "raw" result. ``threads``
+    and ``adapt_threads`` apply to each case (:func:`sphlab.sweep.run_sweep`)."""
     from sphlab.sweep import Sweep, run_sweep
 
     study = load(name)

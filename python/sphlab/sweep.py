@@ -122,7 +122,8 @@ def run_case(study: str, preset: str, params: dict[str, Any], case_dir: str | Pa
     """Run one case and write ``derived.nc``, ``comparison.nc`` and, last, ``case.json`` into
     ``case_dir`` (all atomically); returns ``case_dir``. Particle snapshots are dropped from
     ``derived.nc``. Never raises for a failing case: ``case.json`` then has status ``"failed"``
-    with the error type, message and traceback."""
+    with the error type, message and traceback. ``threads``, ``adapt_threads``: as
+    :func:`sphlab.run.run`."""
     case_dir = Path(case_dir)
     case_dir.mkdir(parents=True, exist_ok=True)
     (case_dir / "case.json").unlink(missing_ok=True)  # a case.json always describes its files
@@ -134,7 +135,8 @@ def run_case(study: str, preset: str, params: dict[str, Any], case_dir: str | Pa
         raw = run(scene, threads=threads, progress=False, adapt_threads=adapt_threads)
         derived = mod.analyse(raw)
         keep = {k: raw.attrs[k] for k in ("wall_time_s", "particle_count", "steps", "particle_steps_per_s",
-                                          "threads", "git_commit") if k in raw.attrs}
+                                          "threads", "adapt_threads", "thread_reductions", "reduced_thread_steps",
+                                          "git_commit") if k in raw.attrs}
         derived.attrs.update(keep, preset=preset)
         comparison = mod.compare(derived, _study.load_references(mod, study))
         comparison.attrs.update(keep, study=study, preset=preset)

@@ -4,6 +4,7 @@
 #include <array>
 #include <string>
 
+#include "sphlab/core/thread_governor.hpp"
 #include "sphlab/core/types.hpp"
 
 namespace sphlab {
@@ -67,6 +68,7 @@ struct SimConfig {
     int threads = 0;  // 0: OpenMP default
     // Let the run use fewer threads while other processes share its cores (core/thread_governor.hpp).
     bool adapt_threads = false;
+    ThreadGovernorSettings thread_governor;
 };
 
 }  // namespace sphlab

@@ -3,59 +3,44 @@
 // A thread that shares its core with another process waits in that core's run queue, and at each
 // of the step's barriers the whole team waits for it. So every window (about 50 ms of wall time)
 // each thread reads how long it has waited in a run queue (the kernel's schedstat), and each thread
-// that waited more than a fifth of the window marks a contended core. Two such windows in a row
-// (so that a burst of a few milliseconds is not taken for a process that stays) and the team drops
-// one thread per contended core. A reduced team tries the full count again after a probe interval (0.5 s,
-// doubled each time the probe meets the contention again, up to 8 s) and keeps it when a window of
-// the full team shows none. Results do not depend on the thread count (tests/test_determinism.py),
-// so the count changes only the speed.
+// that waited more than a fifth of the window counts as contended. After two such windows in a row
+// (so that a burst of a few milliseconds is not taken for a process that stays) the team drops one
+// thread per contended thread. A reduced team tries the full count again after a probe interval
+// (0.5 s, doubled each time the probe meets the contention again, up to 8 s) and keeps it when a
+// window of the full team shows none. The readers are in run_queue_wait.hpp; the clock is the
+// caller's (Simulation counts only time spent advancing). Results do not depend on the thread
+// count (tests/test_determinism.py), so the count changes only the speed.
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
-#include <cstdio>
 #include <vector>
 
-#include <omp.h>
+#include "sphlab/core/require.hpp"
 
 namespace sphlab {
 
-// This thread's time runnable but waiting for a CPU since it started (s), from
-// /proc/thread-self/schedstat (Linux); negative where the kernel does not report it.
-inline double thread_run_queue_wait() {
-    std::FILE* f = std::fopen("/proc/thread-self/schedstat", "r");
-    if (f == nullptr) return -1.0;
-    unsigned long long run_ns = 0, wait_ns = 0;
-    const int got = std::fscanf(f, "%llu %llu", &run_ns, &wait_ns);
-    std::fclose(f);
-    return got == 2 ? 1e-9 * static_cast<double>(wait_ns) : -1.0;
-}
-
-// Each thread's run-queue wait so far, read by a team of `team` threads (thread i's in entry i;
-// negative where unreported or where the team came out smaller).
-inline std::vector<double> team_run_queue_waits(int team) {
-    std::vector<double> waits(static_cast<std::size_t>(team), -1.0);
-#pragma omp parallel num_threads(team)
-    {
-        const int i = omp_get_thread_num();
-        if (i < team) waits[static_cast<std::size_t>(i)] = thread_run_queue_wait();
-    }
-    return waits;
-}
-
 struct ThreadGovernorSettings {
-    double window = 0.05;             // s of wall time between decisions
-    double contended_fraction = 0.2;  // run-queue wait over a window's wall time that marks a contended core
+    double window = 0.05;             // s between decisions
+    double contended_fraction = 0.2;  // a thread's run-queue wait over a window's length that counts as
+                                      // contended (<= 0: every window does; for tests of a changing count)
     double first_probe = 0.5;         // s at a reduced count before the full team is tried again
     double longest_probe = 8.0;       // the probe interval doubles up to this
     int confirm_windows = 2;          // contended windows in a row before the team is cut
-    double stale_windows = 20.0;      // a window this many times too long (the caller was away) only rebases
 };
 
 class ThreadGovernor {
 public:
     explicit ThreadGovernor(int max_threads, ThreadGovernorSettings settings = {})
-        : s_(settings), max_(std::max(1, max_threads)), threads_(max_), probe_interval_(settings.first_probe) {}
+        : s_(settings), max_(max_threads), threads_(max_threads), probe_interval_(settings.first_probe) {
+        require(max_threads >= 1, "max_threads", "must be >= 1");
+        require(s_.window > 0.0 && std::isfinite(s_.window), "thread_governor.window", "must be positive (s)");
+        require(std::isfinite(s_.contended_fraction), "thread_governor.contended_fraction", "must be finite");
+        require(s_.first_probe > 0.0 && s_.longest_probe >= s_.first_probe && std::isfinite(s_.longest_probe),
+                "thread_governor.first_probe/longest_probe", "must be positive, longest_probe >= first_probe");
+        require(s_.confirm_windows >= 1, "thread_governor.confirm_windows", "must be >= 1");
+    }
 
     int threads() const { return threads_; }
     double window() const { return s_.window; }
@@ -66,26 +51,29 @@ public:
     // Whether the window that started at the last observation has run its length at wall time `now`.
     bool due(double now) const { return now - window_start_ >= s_.window; }
 
-    // Starts a window at `now` with each thread's total run-queue wait so far (thread i's in waits[i]).
+    // Starts a window at `now` with each thread's total run-queue wait so far (thread i's in waits[i]);
+    // windows before it no longer count towards a cut.
     void start_window(double now, const std::vector<double>& waits) {
         window_start_ = now;
         last_waits_ = waits;
+        streak_ = 0;
     }
 
     // Ends the window at `now` (waits as for start_window, read by the team that ran it) and returns
     // the thread count for the next one; the next window starts here.
     int observe(double now, const std::vector<double>& waits) {
         const double wall = now - window_start_;
-        const bool comparable = waits.size() == last_waits_.size() && wall > 0.0 &&
-                                wall <= s_.stale_windows * s_.window && !unreported(waits) &&
+        const bool comparable = waits.size() == last_waits_.size() && wall > 0.0 && !unreported(waits) &&
                                 !unreported(last_waits_);
         int contended = 0;
         if (comparable)
             for (std::size_t i = 0; i < waits.size(); ++i)
-                if (waits[i] - last_waits_[i] > s_.contended_fraction * wall) ++contended;
+                if (waits[i] - last_waits_[i] > s_.contended_fraction * wall || s_.contended_fraction <= 0.0)
+                    ++contended;
+        const int streak = comparable && contended > 0 ? streak_ + 1 : 0;
         start_window(now, waits);
         if (!comparable) return threads_;
-        streak_ = contended > 0 ? streak_ + 1 : 0;
+        streak_ = streak;
         if (contended > 0 && threads_ > 1 && streak_ >= s_.confirm_windows) {
             if (probing_) probe_interval_ = std::min(2.0 * probe_interval_, s_.longest_probe);
             threads_ = std::max(1, threads_ - contended);
@@ -114,7 +102,7 @@ private:
     int max_;
     int threads_;
     double probe_interval_;
-    double window_start_ = -1e300;  // no window yet: the first observation only starts one
+    double window_start_ = 0.0;  // no window yet (last_waits_ empty): the first observation only starts one
     double reduced_at_ = 0.0;
     bool probing_ = false;
     int streak_ = 0;  // contended windows in a row
