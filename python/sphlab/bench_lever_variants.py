@@ -116,6 +116,9 @@ VARIANTS: dict[str, Variant] = {
                                          "aside no longer holds up the loop's end", "-DSPHLAB_PARTICLE_CHUNK=1024"),
     "particle_chunks_4096": Variant("i", "as particle_chunks_1024, chunks of 4096 particles",
                                     "-DSPHLAB_PARTICLE_CHUNK=4096"),
+    "before_thread_governor": Variant("i", "the engine before the thread governor and the restored caller's thread "
+                                           "count (commit db2a62d): what a fixed-count run pays for them",
+                                      commit="db2a62d"),
     "unpadded_sums": Variant("d", "each particle's sums in the half-pair loop unpadded (24 bytes in 2-D, where the "
                                   "default pads them to 32 so that none straddles two cache lines)",
                              "-DSPHLAB_PAD_SUMS=0"),

@@ -23,6 +23,12 @@ def rss_bytes() -> int:
         return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
 
+def reduced_thread_steps(sim: Any) -> int:
+    """Steps ``sim`` ran below its full thread count (0 for the engines of earlier commits, which
+    ``bench_levers`` times and which predate the thread governor)."""
+    return sim.thread_counts()["reduced_thread_steps"] if hasattr(sim, "thread_counts") else 0
+
+
 def run_steps(sim: Any, k: int, guess: float) -> None:
     """Advance ``sim`` by ``k`` steps (``guess``: the time step before the first one is known)."""
     target = sim.step + k
@@ -73,7 +79,7 @@ class TimedVariant:
             run_steps(sim, warmup, self.guess)
         self.rss = (rss_bytes() - rss0) / copies
         self.before, self.first_step = self.sims[0].timings(), self.sims[0].step
-        self.reduced_before = self.sims[0].thread_counts()["reduced_thread_steps"]
+        self.reduced_before = reduced_thread_steps(self.sims[0])
         self.wall = self.cpu = 0.0
 
     def advance(self, steps: int) -> None:
@@ -102,7 +108,7 @@ class TimedVariant:
         sim, after = self.sims[0], self.sims[0].timings()
         n, done, wall, copies = len(sim.fields()["position"]), sim.step - self.first_step, self.wall, self.copies
         # adapt_threads runs: timed steps below the full count
-        reduced = sim.thread_counts()["reduced_thread_steps"] - self.reduced_before
+        reduced = reduced_thread_steps(sim) - self.reduced_before
         cores = self.threads * copies
         self.sims.clear()
         gc.collect()

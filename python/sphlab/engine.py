@@ -168,7 +168,8 @@ def make_config(scene: Scene, threads: int, adapt_threads: bool = True, governor
     cfg.dt_min = p.dt_min
     cfg.max_density_deviation = p.max_density_deviation
     cfg.threads = threads
-    cfg.adapt_threads = adapt_threads
+    if hasattr(cfg, "adapt_threads"):  # (the engines of earlier commits that bench_levers times lack it)
+        cfg.adapt_threads = adapt_threads
     if governor_settings is not None:
         cfg.thread_governor = governor_settings
     return cfg
