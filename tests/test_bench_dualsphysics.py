@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import statistics
 import time
 
 import pytest
@@ -67,6 +68,8 @@ def test_quick_run_writes_report(tmp_path):
     assert 0 < two["speedup_ceiling"] <= 2.5 and two["copies_wall_time"] > 0
     assert math.isclose(two["efficiency_vs_ceiling"], two["speedup"] / two["speedup_ceiling"])
     assert math.isclose(two["speedup_ceiling"], 2 * one["wall_time"] / two["copies_wall_time"])
+    assert math.isclose(two["efficiency_vs_ceiling_median"], statistics.median(two["efficiency_vs_ceiling_per_repeat"]))
+    assert math.isnan(one["efficiency_vs_ceiling_median"])
     assert "CaseDambreakVal2D" in (tmp_path / "bench" / "dualsphysics.md").read_text()
 
 

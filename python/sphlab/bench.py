@@ -317,7 +317,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--threads", default="1,2", help="thread counts, 1 first")
     ap.add_argument("--repeats", type=int, default=None,
                     help="engine cases: timed steps x this, the variants advanced side by side in chunks; "
-                         "dualsphysics: interleaved full runs, fastest kept (default 2; 1 with --quick)")
+                         "dualsphysics: interleaved full runs, fastest kept, and the median repeat's efficiency "
+                         "(default 3; 1 with --quick)")
     ap.add_argument("--case", choices=("engine", "dualsphysics", "all"), default="engine",
                     help="engine: the throughput cases above (default); dualsphysics: only the matched DualSPHysics "
                          "dam break; all: both")

@@ -16,6 +16,7 @@ import argparse
 import contextlib
 import math
 import os
+import statistics
 import time
 from pathlib import Path
 from typing import Any, Sequence
@@ -116,6 +117,9 @@ def dualsphysics_case(threads: Sequence[int], repeats: int, wait: float, quick: 
         rec["efficiency_vs_ceiling"] = rec["speedup"] / ceiling
         rec["copies_wall_time"] = copies_wall if rec["threads"] == copies else math.nan
         rec["efficiency_vs_ceiling_per_repeat"] = per_repeat if rec["threads"] == copies else []
+        # the typical repeat: steadier than the fastest-of-each headline on a host whose speed moves
+        rec["efficiency_vs_ceiling_median"] = (statistics.median(per_repeat) if rec["threads"] == copies and per_repeat
+                                               else math.nan)
     return [best[t] for t in sorted(best)]
 
 
@@ -159,10 +163,12 @@ def dualsphysics_markdown(records: list[dict[str, Any]], quick: bool) -> str:
               "time / (wall x threads), near 1 when nothing else ran; ceiling = throughput of as many 1-thread "
               "copies run at once as threads over one 1-thread run's (fastest repeat of each), what the host gives "
               "independent runs; efficiency vs ceiling = speed-up / ceiling"]
-    eff = [f"{e:.2f}" for r in records for e in r.get("efficiency_vs_ceiling_per_repeat", [])]
-    if eff:
-        lines.append(f"- efficiency vs ceiling of each repeat alone (its copies' wall over 2 x its 2-thread wall): "
-                     f"{', '.join(eff)}")
+    for r in records:
+        eff = [f"{e:.2f}" for e in r.get("efficiency_vs_ceiling_per_repeat", [])]
+        if eff:
+            lines.append(f"- efficiency vs ceiling of each repeat alone (its copies' wall over {r['threads']} x its "
+                         f"{r['threads']}-thread wall): {', '.join(eff)}; median "
+                         f"**{r['efficiency_vs_ceiling_median']:.2f}**")
     return "\n".join(lines)
 
 
@@ -194,7 +200,7 @@ def write_dualsphysics(records: list[dict[str, Any]], out: Path, quick: bool, at
 def run_dualsphysics(args: argparse.Namespace) -> None:
     """The --case dualsphysics part of main: time, print and write DIR/bench/dualsphysics.{json,md}."""
     threads = [int(t) for t in args.threads.split(",")]
-    repeats = max(1, args.repeats or (1 if args.quick else 2))
+    repeats = max(1, args.repeats or (1 if args.quick else 3))  # 3: a median repeat (the host moves)
     duty = parse_duty(args.intermittent_load)
     # beside the burner the CPUs are never idle: do not wait for them
     wait = args.wait_idle if args.wait_idle is not None else (0.0 if args.quick or duty else 60.0)
