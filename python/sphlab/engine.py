@@ -249,7 +249,8 @@ def build_simulation(scene: Scene, threads: int | None = None, adapt_threads: bo
     masses[n_regular:] = density[n_regular:] * scene.particle_spacing ** dim  # volume dx^Dim at the inlet density
     sim_cls = _engine.Simulation2D if dim == 2 else _engine.Simulation3D
     try:
-        sim = sim_cls(make_config(scene, threads, adapt_threads, governor_settings), position, np.ascontiguousarray(np.concatenate(vel)), density,
+        config = make_config(scene, threads, adapt_threads, governor_settings)
+        sim = sim_cls(config, position, np.ascontiguousarray(np.concatenate(vel)), density,
                       masses, np.concatenate(kind), np.concatenate(body), bodies)
         for b in scene.open_boundaries:
             sim.add_open_boundary(_zone(scene, b))

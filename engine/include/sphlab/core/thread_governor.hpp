@@ -65,11 +65,11 @@ public:
         const double wall = now - window_start_;
         const bool comparable = waits.size() == last_waits_.size() && wall > 0.0 && !unreported(waits) &&
                                 !unreported(last_waits_);
+        const bool every_window = s_.contended_fraction <= 0.0;  // (tests of a changing count)
         int contended = 0;
         if (comparable)
             for (std::size_t i = 0; i < waits.size(); ++i)
-                if (waits[i] - last_waits_[i] > s_.contended_fraction * wall || s_.contended_fraction <= 0.0)
-                    ++contended;
+                if (every_window || waits[i] - last_waits_[i] > s_.contended_fraction * wall) ++contended;
         const int streak = comparable && contended > 0 ? streak_ + 1 : 0;
         start_window(now, waits);
         if (!comparable) return threads_;
