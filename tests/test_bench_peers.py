@@ -52,6 +52,7 @@ def test_cases_follow_the_options():
     assert all(c["differs"] for c in plan)
     assert bench_scaling.parse_sizes("1e4,3e4", (1.0,)) == [1e4, 3e4]
     assert bench_scaling.parse_sizes(None, (2e4, 1e5)) == [2e4, 1e5]
+    assert bench_scaling.parse_sizes("none", (2e4,)) == []  # the series skipped
 
 
 def test_dambreak_scene_matches_pysph_example():
@@ -121,6 +122,14 @@ def test_scaling_quick_writes_complete_results(scaling_quick):
     walls = ds["scene"] != "taylor_green_2d"
     assert (ds["fluid_particles"].where(walls, 0) < ds["particles"].where(walls, 1)).all()
     assert (ds["cost_ns_fluid"] > ds["cost_ns"]).where(walls, True).all()
+    # the scenes' make-up ratio: the fluid shares' max/min per series, 1 without walls
+    for series in ds["series"].values:
+        scene, threads = series.split("/t")
+        rows = (ds["scene"] == scene) & (ds["threads"] == int(threads))
+        share = (ds["fluid_particles"] / ds["particles"]).where(rows, drop=True)
+        ratio = float(ds["fluid_share_max_over_min"].sel(series=series))
+        assert ratio == pytest.approx(float(share.max() / share.min()), rel=1e-12)
+        assert (ratio > 1.0) == (scene != "taylor_green_2d" and share.size > 1)  # walls, and sizes to compare
     tg = ds["scene"] == "taylor_green_2d"
     assert ((ds["fluid_particles"] == ds["particles"]) & (ds["particles"] == 400)).where(tg, True).all()
     np.testing.assert_allclose(ds["cost_ns_fluid"].where(tg, 1), ds["cost_ns"].where(tg, 1), rtol=1e-12)
@@ -131,8 +140,8 @@ def test_scaling_quick_writes_complete_results(scaling_quick):
 def test_scaling_quick_controls_the_wait_policy(scaling_quick):
     ds = scaling_quick[1].set_coords("policy")
     spin = dict(zip(ds["policy"].values, ds["policy_effective_spincount"].values.tolist()))
-    assert spin["package_default"] == int(sphlab.GOMP_SPINCOUNT_DEFAULT) == 300  # sphlab's GOMP_SPINCOUNT default
-    assert spin["spin_10000"] == 10000  # an explicit GOMP_SPINCOUNT is respected
+    assert spin["package_default"] == int(sphlab.GOMP_SPINCOUNT_DEFAULT) == 3000  # sphlab's GOMP_SPINCOUNT default
+    assert spin["spin_10000"] == 10000 and spin["spin_300"] == 300  # an explicit GOMP_SPINCOUNT is respected
     assert spin["passive"] == 0
     assert spin["libgomp_default"] > 10000  # libgomp's own default (300000)
     assert spin["passive_env_only"] == 0  # an explicit OMP_WAIT_POLICY is respected (no spin-count default)

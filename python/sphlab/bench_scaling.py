@@ -6,12 +6,14 @@ check (max/min cost per particle-step within 25 % per series; the sizes and thre
 series timed side by side). The cost is given per particle-step (every particle counted) and
 per fluid particle-step: the tanks' wall share falls with N (26 % of the dam break's particles
 at 1e4, 3 % at 1e6), and a wall particle with no fluid in reach skips its neighbour scan, so
-the first ratio also measures the scene's make-up; the wall-free Taylor-Green series has one
-cost. And the shared-machine
+the first ratio also measures the scene's make-up (reported beside it as the ratio of fluid
+shares: what an engine with a flat cost per fluid particle-step and free idle walls would show,
+1.31 for the dam break from 1e4 to 1e6, beyond 25 % by itself), and the O(N) verdict is on the
+cost per fluid particle-step; the wall-free Taylor-Green series has one cost. And the shared-machine
 check: a 2-thread run with the other core kept busy by a CPU-burning subprocess, under each
 OpenMP wait policy, as the slowdown against the same run unloaded. Each policy runs in its own
 persistent subprocess with a controlled environment, all advanced side by side, because libgomp
-reads it once when it loads and :mod:`sphlab.engine` sets ``GOMP_SPINCOUNT=300`` if it is unset;
+reads it once when it loads and :mod:`sphlab.engine` sets ``GOMP_SPINCOUNT=3000`` if it is unset;
 the policies that need it unset load libgomp before sphlab. The effective values are read back
 from libgomp (``OMP_DISPLAY_ENV``). Writes ``DIR/bench_scaling.nc`` and ``DIR/bench_scaling.png``.
 A benchmark, not a test: the numbers depend on the machine and on its load.
@@ -51,13 +53,15 @@ class Policy(NamedTuple):
 
 
 POLICIES: dict[str, Policy] = {
-    "package_default": Policy({}, False),                                    # sphlab sets GOMP_SPINCOUNT=300
+    "package_default": Policy({}, False),                                    # sphlab sets GOMP_SPINCOUNT=3000
+    "spin_300": Policy({"GOMP_SPINCOUNT": "300"}, False),                    # the package default 2026-12-17 to -21
     "spin_10000": Policy({"GOMP_SPINCOUNT": "10000"}, False),                # the package default until 2026-12-17
     "passive": Policy({"OMP_WAIT_POLICY": "PASSIVE"}, True),                 # libgomp: spin count 0
     "libgomp_default": Policy({}, True),                                     # libgomp: spin count 300000
     "passive_env_only": Policy({"OMP_WAIT_POLICY": "PASSIVE"}, False),       # as a user sets it with sphlab
     "active": Policy({"OMP_WAIT_POLICY": "ACTIVE"}, False),                  # a user's choice: never sleep
-    "adaptive": Policy({}, False, adapt_threads=True),                       # the package default's spin, governed
+    "adaptive": Policy({}, False, adapt_threads=True),                       # the package default: its spin, governed
+    "spin_300_adaptive": Policy({"GOMP_SPINCOUNT": "300"}, False, adapt_threads=True),      # a shorter spin, governed
     "spin_10000_adaptive": Policy({"GOMP_SPINCOUNT": "10000"}, False, adapt_threads=True),  # a longer spin, governed
 }
 
@@ -107,6 +111,18 @@ def linearity(records: list[dict[str, Any]], cost: str = "cost_ns") -> dict[str,
     for key in dict.fromkeys((r["scene"], r["threads"]) for r in records):
         costs = [r[cost] for r in records if (r["scene"], r["threads"]) == key]
         out[f"{key[0]}/t{key[1]}"] = max(costs) / min(costs)
+    return out
+
+
+def make_up_ratio(records: list[dict[str, Any]]) -> dict[str, float]:
+    """max/min fluid share (fluid / all particles) of each (scene, threads) series: the max/min
+    cost per particle-step an engine would show whose cost per fluid particle-step is flat and whose
+    idle walls cost nothing. It measures the scene, not the engine: a tank's walls grow as its
+    perimeter (N^(1/2) in 2-D, N^(2/3) in 3-D), its fluid as N."""
+    out: dict[str, float] = {}
+    for key in dict.fromkeys((r["scene"], r["threads"]) for r in records):
+        shares = [r["fluid_particles"] / r["particles"] for r in records if (r["scene"], r["threads"]) == key]
+        out[f"{key[0]}/t{key[1]}"] = max(shares) / min(shares)
     return out
 
 
@@ -203,11 +219,14 @@ def shared_machine(size: float, steps: int, threads: int, repeats: int, wait: fl
                "particles": quiet["particles"], "threads": threads, "steps": quiet["steps"],
                "unloaded_wall_time": quiet["wall_time"], "loaded_wall_time": busy["wall_time"],
                "load_1min": quiet["load_1min"], "idle_cpus_unloaded": idle, "idle_cpus_loaded": idle_loaded,
-               "idle_cpu_seconds": unloaded[name]["idle_cpu_seconds"] + loaded[name]["idle_cpu_seconds"]}
+               "idle_cpu_seconds": unloaded[name]["idle_cpu_seconds"] + loaded[name]["idle_cpu_seconds"],
+               "unloaded_reduced_thread_steps": quiet.get("reduced_thread_steps", 0),
+               "loaded_reduced_thread_steps": busy.get("reduced_thread_steps", 0)}
         rec["slowdown"] = rec["loaded_wall_time"] / rec["unloaded_wall_time"]
         print(f"  {name}: spin {rec['effective_spincount']}: unloaded {rec['unloaded_wall_time']:.3f} s "
               f"({rec['idle_cpus_unloaded']:.2f} CPUs idle before), loaded {rec['loaded_wall_time']:.3f} s, "
-              f"slowdown {rec['slowdown']:.2f}, CPU between turns {rec['idle_cpu_seconds']:.3f} s", flush=True)
+              f"slowdown {rec['slowdown']:.2f}, CPU between turns {rec['idle_cpu_seconds']:.3f} s, steps below the "
+              f"full count {rec['unloaded_reduced_thread_steps']} / {rec['loaded_reduced_thread_steps']}", flush=True)
         records.append(rec)
     return records
 
@@ -260,6 +279,10 @@ POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OM
                "adapt_threads": ("1", "1: the run may use fewer threads while another process shares a core "
                                       "(the engine's thread governor)"),
                "idle_cpu_seconds": ("s", "CPU time the policy's process used between its turns (about 0)"),
+               "unloaded_reduced_thread_steps": ("1", "timed steps the thread governor ran below the full count, "
+                                                      "other core idle (0 without it)"),
+               "loaded_reduced_thread_steps": ("1", "timed steps the thread governor ran below the full count, "
+                                                    "other core busy (0 without it)"),
                "particles": ("1", "total particles"), "steps": ("1", "timed steps"),
                "unloaded_wall_time": ("s", "wall time, other core idle"),
                "loaded_wall_time": ("s", "wall time, other core running a CPU-burning process"),
@@ -271,7 +294,7 @@ POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OM
 def to_dataset(records: list[dict[str, Any]], policies: list[dict[str, Any]], lin: dict[str, float],
                lin_fluid: dict[str, float], attrs: dict[str, Any]) -> xr.Dataset:
     """Scaling rows on ``case``, policy rows on ``policy``, the O(N) ratios (per particle-step and per
-    fluid particle-step) on ``series``."""
+    fluid particle-step, and the scenes' make-up ratio) on ``series``."""
     ds = xr.Dataset(coords={"case": [f"{r['scene']}:N{r['particles']}:t{r['threads']}" for r in records],
                             "policy": [p["policy"] for p in policies], "series": list(lin)})
     for key in SCALING_VARS:
@@ -286,6 +309,10 @@ def to_dataset(records: list[dict[str, Any]], policies: list[dict[str, Any]], li
         "units": "1", "long_name": f"max/min ns per particle-step over N (O(N) if <= {1 + O_N_TOLERANCE})"})
     ds["cost_fluid_max_over_min"] = ("series", np.array([lin_fluid[k] for k in lin]), {
         "units": "1", "long_name": f"max/min ns per fluid particle-step over N (O(N) if <= {1 + O_N_TOLERANCE})"})
+    make_up = make_up_ratio(records)
+    ds["fluid_share_max_over_min"] = ("series", np.array([make_up[k] for k in lin]), {
+        "units": "1", "long_name": "max/min fluid share of the particles over N: the max/min ns per particle-step of "
+                                   "an engine with a flat cost per fluid particle-step and free idle walls"})
     ds.attrs.update(attrs)
     return ds
 
@@ -322,7 +349,9 @@ def plot(records: list[dict[str, Any]], policies: list[dict[str, Any]], path: Pa
 
 
 def parse_sizes(text: str | None, default: Sequence[float]) -> list[float]:
-    """'1e4,3e4' -> [10000.0, 30000.0]."""
+    """'1e4,3e4' -> [10000.0, 30000.0]; 'none' -> [] (the series skipped); None -> ``default``."""
+    if text == "none":
+        return []
     return [float(s) for s in text.split(",")] if text else list(default)
 
 
@@ -331,9 +360,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m sphlab.bench_scaling", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", type=Path)
     ap.add_argument("--quick", action="store_true", help="tiny sizes, 10 steps, one repeat")
-    ap.add_argument("--sizes-2d", default=None, help="2-D dam-break sizes (default 1e4,3e4,1e5,3e5,1e6)")
-    ap.add_argument("--sizes-tg", default=None, help="periodic Taylor-Green sizes (default 1e4,3e4,1e5,3e5,1e6; "
-                                                        "'none' skips the series)")
+    ap.add_argument("--sizes-2d", default=None, help="2-D dam-break sizes (default 1e4,3e4,1e5,3e5,1e6; 'none' skips "
+                                                        "the series, as for the others)")
+    ap.add_argument("--sizes-tg", default=None, help="periodic Taylor-Green sizes (default 1e4,3e4,1e5,3e5,1e6)")
     ap.add_argument("--sizes-3d", default=None, help="3-D still-water sizes (default 2e4,1e5,2e5)")
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--shared-size", type=float, default=None, help="dam-break size of the shared check (1e4)")
@@ -358,7 +387,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         spin_survey(args.spin_survey.split(","), parse_sizes(args.survey_sizes, ()), repeats=args.repeats or 2)
         return 0
     sizes_2d = parse_sizes(args.sizes_2d, (1e3, 2e3) if args.quick else SIZES_2D)
-    sizes_tg = [] if args.sizes_tg == "none" else parse_sizes(args.sizes_tg, (1e3,) if args.quick else SIZES_TG)
+    sizes_tg = parse_sizes(args.sizes_tg, (1e3,) if args.quick else SIZES_TG)
     sizes_3d = parse_sizes(args.sizes_3d, (1e3,) if args.quick else SIZES_3D)
     threads = [int(t) for t in args.threads.split(",")]
     repeats = max(1, args.repeats or (1 if args.quick else 2))
@@ -385,10 +414,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"| {r['scene']} | {r['particles']} | {r['fluid_particles']} | {r['threads']} | {r['steps']} | "
               f"{r['cost_ns']:.0f} | {r['cost_ns_fluid']:.0f} | "
               f"{r['particle_steps_per_s'] / 1e6:.2f} | {r['load_1min']:.2f} | {r['idle_cpus']:.2f} |")
-    print("\nO(N) check (max/min ns per particle-step | per fluid particle-step, within 25 % passes):")
+    print("\nO(N) check, max/min over N: ns per particle-step (and that of the scene's make-up alone: a flat cost per"
+          " fluid particle-step and free idle walls) | ns per fluid particle-step, within 25 % passes (the verdict):")
+    make_up = make_up_ratio(records)
     for series, ratio in lin.items():
-        verdicts = [f"{x:.3f} {'PASS' if x <= 1 + O_N_TOLERANCE else 'FAIL'}" for x in (ratio, lin_fluid[series])]
-        print(f"  {series}: {verdicts[0]} | {verdicts[1]}")
+        verdict = "PASS" if lin_fluid[series] <= 1 + O_N_TOLERANCE else "FAIL"
+        print(f"  {series}: {ratio:.3f} (make-up {make_up[series]:.3f}) | {lin_fluid[series]:.3f} {verdict}")
     print("\n| policy | effective GOMP_SPINCOUNT | adapts threads | unloaded (s) | idle CPUs before | other core busy (s)"
           " | slowdown |\n|---|---|---|---|---|---|---|")
     for p in policies:
