@@ -15,9 +15,9 @@ from sphlab.scene import (ArtificialViscosity, ConstantVelocity, ElevationProbes
                           Oscillation, PointProbes, Rotation, Scene, SPSViscosity, TabulatedMotion, face_axis)
 
 # libgomp's default spin-wait (300k spins) collapses throughput when another process holds a
-# core, while a passive wait costs up to 2x on small scenes (a futex wake per barrier). A short
-# spin is the measured compromise (docs/performance.md, "Threads on a shared machine"). Must precede the
-# engine import.
+# core, while a passive wait costs up to 2x on small scenes (a futex wake per barrier). A moderate
+# spin with the thread governor is the measured compromise (docs/performance.md, "Threads on a
+# shared machine"). Must precede the engine import.
 if "OMP_WAIT_POLICY" not in os.environ:  # an explicit wait policy is the user's choice
     os.environ.setdefault("GOMP_SPINCOUNT", GOMP_SPINCOUNT_DEFAULT)
 
