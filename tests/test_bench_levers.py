@@ -44,7 +44,7 @@ def test_intermittent_load_option_is_checked():
         bl.main(["--variants", "fast_math", "--intermittent-load", "5", "--build-only"])
 
 
-def test_timed_scenes_are_the_dam_break_or_a_study_smoke_scene():
+def test_timed_scenes_are_a_dam_break_taylor_green_or_a_study_smoke_scene():
     from sphlab.bench_processes import STUDY_SCENES, timed_scene
 
     jet = timed_scene({"scene": "square_jet"})
@@ -52,6 +52,9 @@ def test_timed_scenes_are_the_dam_break_or_a_study_smoke_scene():
     assert timed_scene({"scene": "dambreak", "resolution": 10, "inviscid": False}).dimension == 2
     assert set(STUDY_SCENES) >= {"square_jet", "cylinder", "cube", "hull"}
     assert timed_scene({"scene": "hull"}).symmetry_plane == "-y"
+    tg = timed_scene({"scene": "taylor_green", "size": 400})  # wall-free: 20 x 20 fluid particles, periodic
+    assert not tg.walls and sum(len(f.points) for f in tg.fluids) == 400 and all(tg.domain.periodic)
+    assert tg.physics.integrator == "verlet"
     with pytest.raises(ValueError, match="square_jet"):
         timed_scene({"scene": "round_jet"})
 

@@ -274,6 +274,8 @@ def markdown(report: dict[str, Any]) -> str:
               "Verlet, full physics unless stated; " if report.get("scene", "dambreak") == "dambreak" else
               f"Scene: the matched DualSPHysics dam break of `sphlab.bench` (CaseDambreakVal2D, dp = 5 mm), N = "
               f"{report['particles']}; " if report["scene"] == "dualsphysics" else
+              f"Scene: the periodic Taylor-Green vortex of `sphlab.bench_scaling` (Verlet), N = {report['particles']}; "
+              if report["scene"] == "taylor_green" else
               f"Scene: `{report['scene']}`, the {(STUDY_SCENES[report['scene']][2:] or ('smoke',))[0]} preset's scene "
               f"of the study {STUDY_SCENES[report['scene']][0]} {STUDY_SCENES[report['scene']][1]}, N = {report['particles']} "
               "at the start; ") + (
@@ -429,7 +431,7 @@ def time_variants(args: argparse.Namespace, names: list[str], ext: dict[str, str
     spread: dict[str, float] = {}
     if args.side_by_side:
         specs = {n: {"variant": n, "extension": ext[n], "resolution": r, "inviscid": VARIANTS[n].inviscid,
-                     "scene": args.scene,
+                     "scene": args.scene, "size": args.size,
                      "physics": dict(VARIANTS[n].physics), "dim": args.dim, "threads": threads, "warmup": warmup}
                  for n in names}
         results, runs = side_by_side_runs(names, specs, threads, args.steps * args.repeats, args.chunk_steps)
@@ -441,6 +443,7 @@ def time_variants(args: argparse.Namespace, names: list[str], ext: dict[str, str
             order = names[rep % len(names):] + names[:rep % len(names)]  # rotate who goes first
             for n in order:
                 spec = {"mode": "timing", "variant": n, "extension": ext[n], "resolution": r, "scene": args.scene,
+                        "size": args.size,
                         "inviscid":
                         VARIANTS[n].inviscid, "physics": dict(VARIANTS[n].physics), "dim": args.dim, "threads": threads,
                         "steps": args.steps, "warmup": warmup, "wait": args.wait_idle}
@@ -465,10 +468,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help=f"comma-separated, default all: {','.join(VARIANTS)} (default is always included)")
     ap.add_argument("--source", default=ROOT, type=Path, help="source tree to build the variants from")
     ap.add_argument("--scratch", default=SCRATCH, type=Path)
-    ap.add_argument("--scene", default="dambreak", choices=("dambreak", "dualsphysics", *STUDY_SCENES),
-                    help="the timed scene: the dam break (default; --dim, --size) or a study's smoke scene "
+    ap.add_argument("--scene", default="dambreak", choices=("dambreak", "dualsphysics", "taylor_green", *STUDY_SCENES),
+                    help="the timed scene: the dam break (default; --dim, --size), the periodic Taylor-Green vortex "
+                         "of the scaling benchmark (--size; no walls) or a study's smoke scene "
                          "(sphlab.bench_processes.STUDY_SCENES; use with --no-accuracy)")
-    ap.add_argument("--size", type=float, default=1e5, help="dam-break particles (default 1e5)")
+    ap.add_argument("--size", type=float, default=1e5, help="dam-break (or Taylor-Green) particles (default 1e5)")
     ap.add_argument("--dim", type=int, choices=(2, 3), default=2,
                     help="the 2-D dam break (default) or the 3-D one of sphlab.bench (full physics only)")
     ap.add_argument("--steps", type=int, default=150, help="timed steps (default 150)")
