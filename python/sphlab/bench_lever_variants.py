@@ -119,6 +119,9 @@ VARIANTS: dict[str, Variant] = {
     "before_thread_governor": Variant("i", "the engine before the thread governor and the restored caller's thread "
                                            "count (commit db2a62d): what a fixed-count run pays for them",
                                       commit="db2a62d"),
+    "tiles_in_memory_order": Variant("i", "the threads take a colour's half-pair tiles in memory order, not largest "
+                                          "first (the engine before 2026-12-21, 22:40 UTC)",
+                                     "-DSPHLAB_TILES_IN_MEMORY_ORDER=1"),
     "unpadded_sums": Variant("d", "each particle's sums in the half-pair loop unpadded (24 bytes in 2-D, where the "
                                   "default pads them to 32 so that none straddles two cache lines)",
                              "-DSPHLAB_PAD_SUMS=0"),
