@@ -257,8 +257,7 @@ def test_pair_one_ulp_inside_support_across_two_faces() -> None:
 def check_colouring(points: np.ndarray, lower, upper, periodic, support: float) -> int:
     """The half stencil's coloured tiles (what the half-pair interaction pass runs in parallel):
     every point is walked once, walking the colours visits every pair once, and within one colour
-    no two tiles write to the same cell (a point writes to its own cell and its neighbours'), and
-    the threads take a colour's tiles largest first (so the last ones handed out are small).
+    no two tiles write to the same cell (a point writes to its own cell and its neighbours').
     Returns the number of colours."""
     fn = _engine.half_stencil_colouring_2d if points.shape[1] == 2 else _engine.half_stencil_colouring_3d
     out = fn(np.ascontiguousarray(points), np.asarray(lower, float), np.asarray(upper, float), list(periodic),
@@ -273,11 +272,6 @@ def check_colouring(points: np.ndarray, lower, upper, periodic, support: float) 
             writers.setdefault(c, set()).add(t)
         shared = {c: w for c, w in writers.items() if len(w) > 1}
         assert not shared, f"colour {q}: cells written from several tiles of the colour, e.g. {list(shared.items())[:3]}"
-    tile_colour = np.asarray(out["tile_colour"])
-    points_per_tile = np.bincount(np.asarray(out["point_tile"]), minlength=len(tile_colour))
-    for q in range(out["colour_count"]):
-        walked = points_per_tile[tile_colour == q]  # the colour's tiles in the order they are handed out
-        assert (np.diff(walked) <= 0).all(), f"colour {q}: tiles not largest first: {walked.tolist()}"
     return int(out["colour_count"])
 
 

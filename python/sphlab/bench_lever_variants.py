@@ -119,9 +119,11 @@ VARIANTS: dict[str, Variant] = {
     "before_thread_governor": Variant("i", "the engine before the thread governor and the restored caller's thread "
                                            "count (commit db2a62d): what a fixed-count run pays for them",
                                       commit="db2a62d"),
-    "tiles_in_memory_order": Variant("i", "the threads take a colour's half-pair tiles in memory order, not largest "
-                                          "first (the engine before 2026-12-21, 22:40 UTC)",
-                                     "-DSPHLAB_TILES_IN_MEMORY_ORDER=1"),
+    "tiles_largest_first": Variant("i", "a colour's half-pair tiles handed out largest first (most points; commit "
+                                        "8a10c43, reverted): the threads should reach the colour's barrier closer "
+                                        "together; no consistent gain (memory order over it, 1 / 2 threads: matched case "
+                                        "1.085 / 1.040 and 1.029 / 1.019, dam break 1e4 0.938 / 0.977, Taylor-Green "
+                                        "1e4 1.014 / 0.992), so the tiles go in memory order", commit="8a10c43"),
     "unpadded_sums": Variant("d", "each particle's sums in the half-pair loop unpadded (24 bytes in 2-D, where the "
                                   "default pads them to 32 so that none straddles two cache lines)",
                              "-DSPHLAB_PAD_SUMS=0"),

@@ -21,9 +21,6 @@
 #ifndef SPHLAB_TILE_EDGE_SLOW
 #define SPHLAB_TILE_EDGE_SLOW 0
 #endif
-#ifndef SPHLAB_TILES_IN_MEMORY_ORDER
-#define SPHLAB_TILES_IN_MEMORY_ORDER 0
-#endif
 
 namespace sphlab {
 
@@ -80,11 +77,10 @@ public:
         std::vector<std::uint32_t>& cursor = scratch_;
         cursor.assign(colour_start_.begin(), colour_start_.end() - 1);
         for (std::size_t k = 0; k < tile_colour_.size(); ++k) order_[cursor[tile_colour_[k]]++] = static_cast<std::uint32_t>(k);
-        if (largest_first) order_largest_first();
     }
 
     std::size_t colour_count() const { return colour_start_.empty() ? 0 : colour_start_.size() - 1; }
-    // The tiles of colour q are tile(colour_begin(q)) .. tile(colour_begin(q + 1) - 1), largest first.
+    // The tiles of colour q are tile(colour_begin(q)) .. tile(colour_begin(q + 1) - 1).
     std::size_t colour_begin(std::size_t q) const { return colour_start_[q]; }
     std::uint32_t tile(std::size_t k) const { return order_[k]; }
 
@@ -96,28 +92,6 @@ public:
     }
 
 private:
-    // Benchmark lever SPHLAB_TILES_IN_MEMORY_ORDER=1: hand a colour's tiles out in memory order.
-    // By default the threads take them largest first (most points; stably, so equal tiles keep
-    // memory order): the last tiles handed out are then the small ones, and the threads reach the
-    // colour's barrier close together (longest-processing-time-first). The order of the tiles
-    // within a colour cannot change a result: no two tiles of a colour reach one point.
-    static constexpr bool largest_first = !SPHLAB_TILES_IN_MEMORY_ORDER;
-
-    std::uint32_t point_count(std::uint32_t tile) const {
-        std::uint32_t count = 0;
-        for (std::uint32_t r = tile_first_range_[tile]; r < tile_first_range_[tile + 1]; ++r) count += ranges_[r][1] - ranges_[r][0];
-        return count;
-    }
-
-    void order_largest_first() {
-        std::vector<std::uint32_t>& points = scratch_;
-        points.resize(tile_colour_.size());
-        for (std::size_t t = 0; t < points.size(); ++t) points[t] = point_count(static_cast<std::uint32_t>(t));
-        for (std::size_t q = 0; q + 1 < colour_start_.size(); ++q)
-            std::stable_sort(order_.begin() + colour_start_[q], order_.begin() + colour_start_[q + 1],
-                             [&](std::uint32_t a, std::uint32_t b) { return points[a] > points[b]; });
-    }
-
     // Tile edge in cells per unit reach. Benchmark lever SPHLAB_TILE_EDGE (python -m
     // sphlab.bench_levers): 0 is the default, 4 in 2-D and 2 in 3-D.
     static constexpr int base_edge = SPHLAB_TILE_EDGE > 0 ? SPHLAB_TILE_EDGE : (Dim == 2 ? 4 : 2);
