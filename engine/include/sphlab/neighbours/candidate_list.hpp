@@ -65,21 +65,29 @@ protected:
 #pragma omp parallel for schedule(dynamic, 1)
         for (std::ptrdiff_t c = 0; c < chunks; ++c) {
             Chunk& chunk = chunks_[static_cast<std::size_t>(c)];
-            chunk.j.clear();
-            chunk.shift.clear();
+            // Filled as locals (their buffers kept from the last build): each push_back writes the
+            // vector's end, and the Chunk objects of neighbouring chunks, which the other threads
+            // fill, share cache lines. Filled in place, the list's build did 1.35x the work on 2
+            // threads that it did on 1 (docs/performance.md, "Session 25").
+            std::vector<std::uint32_t> j = std::move(chunk.j);
+            std::vector<std::uint8_t> codes = std::move(chunk.shift);
+            j.clear();
+            codes.clear();
             const std::uint32_t end = std::min<std::uint32_t>(n, static_cast<std::uint32_t>(c + 1) * chunk_points);
             for (std::uint32_t k = static_cast<std::uint32_t>(c) * chunk_points; k < end; ++k) {
-                first_[k] = static_cast<std::uint32_t>(chunk.j.size());
+                first_[k] = static_cast<std::uint32_t>(j.size());
                 stencil(k, [&](const Vec<Dim>& x, std::uint32_t begin, std::uint32_t stop, const Vec<Dim>& shift) {
                     const Vec<Dim> xs = x + shift;
                     const std::uint8_t code = shift_code(shift);
                     for (std::uint32_t q = begin; q < stop; ++q) {
                         if (!((xs - points[q]).squaredNorm() < reach2) || !keep(k, q)) continue;
-                        chunk.j.push_back(q);
-                        if (periodic_) chunk.shift.push_back(code);
+                        j.push_back(q);
+                        if (periodic_) codes.push_back(code);
                     }
                 });
             }
+            chunk.j = std::move(j);
+            chunk.shift = std::move(codes);
         }
         built_for_ = cells.sort_id();
     }
