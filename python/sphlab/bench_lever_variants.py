@@ -124,6 +124,10 @@ VARIANTS: dict[str, Variant] = {
                                         "together; no consistent gain (memory order over it, 1 / 2 threads: matched case "
                                         "1.085 / 1.040 and 1.029 / 1.019, dam break 1e4 0.938 / 0.977, Taylor-Green "
                                         "1e4 1.014 / 0.992), so the tiles go in memory order", commit="8a10c43"),
+    "list_chunks_in_place": Variant("i", "the engine before the candidate list's chunks were filled in local vectors "
+                                         "(commit f1c26d6): each push_back wrote its chunk's vector header, which "
+                                         "shares a cache line with the neighbouring chunks' that the other thread "
+                                         "fills", commit="f1c26d6"),
     "unpadded_sums": Variant("d", "each particle's sums in the half-pair loop unpadded (24 bytes in 2-D, where the "
                                   "default pads them to 32 so that none straddles two cache lines)",
                              "-DSPHLAB_PAD_SUMS=0"),
