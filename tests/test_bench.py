@@ -155,22 +155,3 @@ def test_interleaved_full_runs_take_the_steps_of_an_uninterrupted_run():
     assert fine["1"]["steps"] == alone.step
     with pytest.raises(ValueError, match="1-thread"):
         time_full_runs_interleaved(scene, {"bad": (2, 2)}, rounds=2)
-
-
-def test_median_part_cost_is_one_of_the_parts_and_ignores_a_slow_one():
-    """Each timed advance is a part; the record's median-part cost is the middle part's wall per
-    particle-step, so one part slowed (here: by a sleep inside the timed call, as a host event
-    would) moves the total's cost but not the median's."""
-    from sphlab.bench_timing import TimedVariant, run_steps
-
-    tv = TimedVariant(bench.dambreak_scene(10, "verlet"), 1, 1, 2)
-    for k in range(5):
-        tv.advance(4)
-    n, before = len(tv.sims[0].fields()["position"]), list(tv.parts)
-    assert len(before) == 5 and sum(k for _, k in before) == tv.sims[0].step - tv.first_step
-    tv._timed(lambda sim: (run_steps(sim, 4, tv.guess), time.sleep(0.5)))  # one slow part
-    rec = tv.record()
-    costs = sorted(1e9 * w / (n * k) for w, k in before)
-    assert rec["timed_parts"] == 6
-    assert costs[2] <= rec["cost_ns_median_part"] <= costs[-1] < 1e9 * 0.5 / (n * 4)
-    assert rec["cost_ns"] > 1e9 * 0.5 / (n * rec["steps"])  # the total carries the slow part

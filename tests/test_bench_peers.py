@@ -118,10 +118,6 @@ def test_scaling_quick_writes_complete_results(scaling_quick):
     assert set(ds["series"].values) == {f"{s}/t{t}" for s in ("dambreak_2d", "taylor_green_2d", "still_water_3d")
                                         for t in (1, 2)}
     assert (ds["cost_max_over_min"] >= 1).all() and (ds["cost_fluid_max_over_min"] >= 1).all()
-    assert (ds["cost_fluid_median_part_max_over_min"] >= 1).all() and (ds["timed_parts"] >= 1).all()
-    # the median part's cost per fluid particle-step: the same time over the fluid particles
-    np.testing.assert_allclose(ds["cost_ns_fluid_median_part"],
-                               ds["cost_ns_median_part"] * ds["particles"] / ds["fluid_particles"], rtol=1e-12)
     # the fluid-only cost counts fewer particles for the same wall time: equal only without walls
     walls = ds["scene"] != "taylor_green_2d"
     assert (ds["fluid_particles"].where(walls, 0) < ds["particles"].where(walls, 1)).all()

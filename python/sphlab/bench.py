@@ -219,10 +219,6 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "mean_neighbours_all": ("1", "mean neighbours within 2h over all particles at t = 0, self included"),
     "cost_ns": ("ns", "wall time per particle-step"),
     "cost_ns_fluid": ("ns", "wall time per fluid particle-step (the same time over the fluid particles only)"),
-    "cost_ns_median_part": ("ns", "wall time per particle-step of the median timed part (side-by-side turn): "
-                                  "what a host event that slows a few parts does not move"),
-    "cost_ns_fluid_median_part": ("ns", "wall time per fluid particle-step of the median timed part"),
-    "timed_parts": ("1", "timed parts (side-by-side turns) the median is taken over"),
     "peak_rss_per_particle": ("B", "process peak RSS (ru_maxrss, whole run so far) / particles"),
     "rss_increase_per_particle": ("B", "RSS growth from building the simulation and warming up / particles"),
     "speedup": ("1", "particle-steps/s over the 1-thread run's (group concurrent: of that many 1-thread copies "

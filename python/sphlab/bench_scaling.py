@@ -9,9 +9,7 @@ at 1e4, 3 % at 1e6), and a wall particle with no fluid in reach skips its neighb
 the first ratio also measures the scene's make-up (reported beside it as the ratio of fluid
 shares: what an engine with a flat cost per fluid particle-step and free idle walls would show,
 1.31 for the dam break from 1e4 to 1e6, beyond 25 % by itself), and the O(N) verdict is on the
-cost per fluid particle-step of the median timed part (each variant advances in about 8 turns; a
-host event that slows a few turns moves the total's cost, printed too, but not the median's); the
-wall-free Taylor-Green series has one cost. And the shared-machine
+cost per fluid particle-step; the wall-free Taylor-Green series has one cost. And the shared-machine
 check: a 2-thread run with the other core kept busy by a CPU-burning subprocess, under each
 OpenMP wait policy, as the slowdown against the same run unloaded. Each policy runs in its own
 persistent subprocess with a controlled environment, all advanced side by side, because libgomp
@@ -274,7 +272,7 @@ def policy_rounds(rounds: int, out: Path, steps: int = 200, chunk_steps: int = 2
 
 
 SCALING_VARS = ("particles", "fluid_particles", "threads", "steps", "wall_time", "particle_steps_per_s", "cost_ns",
-                "cost_ns_fluid", "cost_ns_median_part", "cost_ns_fluid_median_part", "timed_parts", "load_1min")
+                "cost_ns_fluid", "load_1min")
 IDLE = ("1", "idle CPUs over 0.25 s just before the run (/proc/stat)")
 POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OMP_DISPLAY_ENV)"),
                "preloaded_libgomp": ("1", "1: libgomp loaded before sphlab (its GOMP_SPINCOUNT default did not apply)"),
@@ -294,7 +292,7 @@ POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OM
 
 
 def to_dataset(records: list[dict[str, Any]], policies: list[dict[str, Any]], lin: dict[str, float],
-               lin_fluid: dict[str, float], lin_median: dict[str, float], attrs: dict[str, Any]) -> xr.Dataset:
+               lin_fluid: dict[str, float], attrs: dict[str, Any]) -> xr.Dataset:
     """Scaling rows on ``case``, policy rows on ``policy``, the O(N) ratios (per particle-step and per
     fluid particle-step, and the scenes' make-up ratio) on ``series``."""
     ds = xr.Dataset(coords={"case": [f"{r['scene']}:N{r['particles']}:t{r['threads']}" for r in records],
@@ -311,9 +309,6 @@ def to_dataset(records: list[dict[str, Any]], policies: list[dict[str, Any]], li
         "units": "1", "long_name": f"max/min ns per particle-step over N (O(N) if <= {1 + O_N_TOLERANCE})"})
     ds["cost_fluid_max_over_min"] = ("series", np.array([lin_fluid[k] for k in lin]), {
         "units": "1", "long_name": f"max/min ns per fluid particle-step over N (O(N) if <= {1 + O_N_TOLERANCE})"})
-    ds["cost_fluid_median_part_max_over_min"] = ("series", np.array([lin_median[k] for k in lin]), {
-        "units": "1", "long_name": f"max/min over N of the median part's ns per fluid particle-step (the verdict: "
-                                   f"O(N) if <= {1 + O_N_TOLERANCE})"})
     make_up = make_up_ratio(records)
     ds["fluid_share_max_over_min"] = ("series", np.array([make_up[k] for k in lin]), {
         "units": "1", "long_name": "max/min fluid share of the particles over N: the max/min ns per particle-step of "
@@ -403,7 +398,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     wait = args.wait_idle if args.wait_idle is not None else (0.0 if args.quick else 30.0)
     records = scaling_cases(sizes_2d, sizes_tg, sizes_3d, threads, args.quick, repeats, wait)
     lin, lin_fluid = linearity(records), linearity(records, "cost_ns_fluid")
-    lin_median = linearity(records, "cost_ns_fluid_median_part")
     policies = shared_machine(shared_size, bench.default_steps(int(shared_size), args.quick), 2, repeats, wait)
     end_load = os.getloadavg()
     options = {"sizes_2d": sizes_2d, "sizes_tg": sizes_tg, "sizes_3d": sizes_3d, "threads": threads, "quick": args.quick,
@@ -412,22 +406,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         **bench.machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
         "integrator": "verlet", "benchmark": "sphlab cost per particle-step against N, threads and wait policy"})
     args.out.mkdir(parents=True, exist_ok=True)
-    write_dataset(to_dataset(records, policies, lin, lin_fluid, lin_median, attrs), args.out / "bench_scaling.nc")
+    write_dataset(to_dataset(records, policies, lin, lin_fluid, attrs), args.out / "bench_scaling.nc")
     plot(records, policies, args.out / "bench_scaling.png")
-    print("\n| scene | N | fluid | threads | steps | ns/part-step | ns/fluid part-step | median part's ns/fluid "
-          "part-step | Mpart-steps/s | load | idle CPUs before |\n|---|---|---|---|---|---|---|---|---|---|---|")
+    print("\n| scene | N | fluid | threads | steps | ns/part-step | ns/fluid part-step | Mpart-steps/s | load | "
+          "idle CPUs before |\n|---|---|---|---|---|---|---|---|---|---|")
     for r in records:
         print(f"| {r['scene']} | {r['particles']} | {r['fluid_particles']} | {r['threads']} | {r['steps']} | "
-              f"{r['cost_ns']:.0f} | {r['cost_ns_fluid']:.0f} | {r['cost_ns_fluid_median_part']:.0f} | "
+              f"{r['cost_ns']:.0f} | {r['cost_ns_fluid']:.0f} | "
               f"{r['particle_steps_per_s'] / 1e6:.2f} | {r['load_1min']:.2f} | {r['idle_cpus']:.2f} |")
     print("\nO(N) check, max/min over N: ns per particle-step (and that of the scene's make-up alone: a flat cost per"
-          " fluid particle-step and free idle walls) | ns per fluid particle-step | the same of the median timed part,"
-          " within 25 % passes (the verdict):")
+          " fluid particle-step and free idle walls) | ns per fluid particle-step, within 25 % passes (the verdict):")
     make_up = make_up_ratio(records)
     for series, ratio in lin.items():
-        verdict = "PASS" if lin_median[series] <= 1 + O_N_TOLERANCE else "FAIL"
-        print(f"  {series}: {ratio:.3f} (make-up {make_up[series]:.3f}) | {lin_fluid[series]:.3f} | "
-              f"{lin_median[series]:.3f} {verdict}")
+        verdict = "PASS" if lin_fluid[series] <= 1 + O_N_TOLERANCE else "FAIL"
+        print(f"  {series}: {ratio:.3f} (make-up {make_up[series]:.3f}) | {lin_fluid[series]:.3f} {verdict}")
     print("\n| policy | effective GOMP_SPINCOUNT | adapts threads | unloaded (s) | idle CPUs before | other core busy (s)"
           " | slowdown |\n|---|---|---|---|---|---|---|")
     for p in policies:

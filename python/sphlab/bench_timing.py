@@ -5,10 +5,8 @@ in their ratios. Used by every ``sphlab.bench*`` module; a benchmark tool, not a
 from __future__ import annotations
 
 import gc
-import math
 import os
 import resource
-import statistics
 import threading
 import time
 from typing import Any, Callable, Sequence
@@ -83,7 +81,6 @@ class TimedVariant:
         self.before, self.first_step = self.sims[0].timings(), self.sims[0].step
         self.reduced_before = reduced_thread_steps(self.sims[0])
         self.wall = self.cpu = 0.0
-        self.parts: list[tuple[float, int]] = []  # (wall time, steps) of each timed advance
 
     def advance(self, steps: int) -> None:
         """Time ``steps`` more steps (of every copy at once)."""
@@ -97,7 +94,7 @@ class TimedVariant:
         self._timed(lambda sim: sim.advance(max(t, sim.time), stop_at=end))
 
     def _timed(self, run: Callable[[Any], None]) -> None:
-        cpu0, wall0, step0 = cpu_seconds(), self.wall, self.sims[0].step
+        cpu0 = cpu_seconds()
         if self.copies == 1:
             start = time.perf_counter()
             run(self.sims[0])
@@ -105,8 +102,6 @@ class TimedVariant:
         else:
             self.wall += run_concurrently([lambda s=s: run(s) for s in self.sims])
         self.cpu += cpu_seconds() - cpu0
-        if self.sims[0].step > step0:
-            self.parts.append((self.wall - wall0, self.sims[0].step - step0))
 
     def record(self) -> dict[str, Any]:
         """The timed steps so far as a benchmark record; frees the simulations."""
@@ -118,12 +113,7 @@ class TimedVariant:
         self.sims.clear()
         gc.collect()
         fluid = sum(len(f.points) for f in self.scene.fluids)
-        # The typical part: a host event that slows a few of the parts (seconds at a time, here)
-        # moves the total's cost but not this one.
-        part_ns = [1e9 * w / (copies * n * k) for w, k in self.parts] or [math.nan]
-        return {"cost_ns_median_part": statistics.median(part_ns),
-                "cost_ns_fluid_median_part": statistics.median(part_ns) * n / fluid, "timed_parts": len(self.parts),
-                "particles": n, "fluid_particles": fluid, "threads": cores,
+        return {"particles": n, "fluid_particles": fluid, "threads": cores,
                 "steps": done, "wall_time": wall, "phase_time": [after[p] - self.before[p] for p in PHASES],
                 "particle_steps_per_s": copies * n * done / wall, "cost_ns": 1e9 * wall / (copies * n * done),
                 "cost_ns_fluid": 1e9 * wall / (copies * fluid * done),
