@@ -119,11 +119,7 @@ def make_up_ratio(records: list[dict[str, Any]]) -> dict[str, float]:
     cost per particle-step an engine would show whose cost per fluid particle-step is flat and whose
     idle walls cost nothing. It measures the scene, not the engine: a tank's walls grow as its
     perimeter (N^(1/2) in 2-D, N^(2/3) in 3-D), its fluid as N."""
-    out: dict[str, float] = {}
-    for key in dict.fromkeys((r["scene"], r["threads"]) for r in records):
-        shares = [r["fluid_particles"] / r["particles"] for r in records if (r["scene"], r["threads"]) == key]
-        out[f"{key[0]}/t{key[1]}"] = max(shares) / min(shares)
-    return out
+    return linearity([{**r, "fluid_share": r["fluid_particles"] / r["particles"]} for r in records], "fluid_share")
 
 
 def idle_cpus(interval: float = 0.25) -> float:
@@ -292,7 +288,7 @@ POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OM
 
 
 def to_dataset(records: list[dict[str, Any]], policies: list[dict[str, Any]], lin: dict[str, float],
-               lin_fluid: dict[str, float], attrs: dict[str, Any]) -> xr.Dataset:
+               lin_fluid: dict[str, float], make_up: dict[str, float], attrs: dict[str, Any]) -> xr.Dataset:
     """Scaling rows on ``case``, policy rows on ``policy``, the O(N) ratios (per particle-step and per
     fluid particle-step, and the scenes' make-up ratio) on ``series``."""
     ds = xr.Dataset(coords={"case": [f"{r['scene']}:N{r['particles']}:t{r['threads']}" for r in records],
@@ -309,7 +305,6 @@ def to_dataset(records: list[dict[str, Any]], policies: list[dict[str, Any]], li
         "units": "1", "long_name": f"max/min ns per particle-step over N (O(N) if <= {1 + O_N_TOLERANCE})"})
     ds["cost_fluid_max_over_min"] = ("series", np.array([lin_fluid[k] for k in lin]), {
         "units": "1", "long_name": f"max/min ns per fluid particle-step over N (O(N) if <= {1 + O_N_TOLERANCE})"})
-    make_up = make_up_ratio(records)
     ds["fluid_share_max_over_min"] = ("series", np.array([make_up[k] for k in lin]), {
         "units": "1", "long_name": "max/min fluid share of the particles over N: the max/min ns per particle-step of "
                                    "an engine with a flat cost per fluid particle-step and free idle walls"})
@@ -397,7 +392,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     start = time.perf_counter()
     wait = args.wait_idle if args.wait_idle is not None else (0.0 if args.quick else 30.0)
     records = scaling_cases(sizes_2d, sizes_tg, sizes_3d, threads, args.quick, repeats, wait)
-    lin, lin_fluid = linearity(records), linearity(records, "cost_ns_fluid")
+    lin, lin_fluid, make_up = linearity(records), linearity(records, "cost_ns_fluid"), make_up_ratio(records)
     policies = shared_machine(shared_size, bench.default_steps(int(shared_size), args.quick), 2, repeats, wait)
     end_load = os.getloadavg()
     options = {"sizes_2d": sizes_2d, "sizes_tg": sizes_tg, "sizes_3d": sizes_3d, "threads": threads, "quick": args.quick,
@@ -406,7 +401,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         **bench.machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
         "integrator": "verlet", "benchmark": "sphlab cost per particle-step against N, threads and wait policy"})
     args.out.mkdir(parents=True, exist_ok=True)
-    write_dataset(to_dataset(records, policies, lin, lin_fluid, attrs), args.out / "bench_scaling.nc")
+    write_dataset(to_dataset(records, policies, lin, lin_fluid, make_up, attrs), args.out / "bench_scaling.nc")
     plot(records, policies, args.out / "bench_scaling.png")
     print("\n| scene | N | fluid | threads | steps | ns/part-step | ns/fluid part-step | Mpart-steps/s | load | "
           "idle CPUs before |\n|---|---|---|---|---|---|---|---|---|---|")
@@ -416,7 +411,6 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"{r['particle_steps_per_s'] / 1e6:.2f} | {r['load_1min']:.2f} | {r['idle_cpus']:.2f} |")
     print("\nO(N) check, max/min over N: ns per particle-step (and that of the scene's make-up alone: a flat cost per"
           " fluid particle-step and free idle walls) | ns per fluid particle-step, within 25 % passes (the verdict):")
-    make_up = make_up_ratio(records)
     for series, ratio in lin.items():
         verdict = "PASS" if lin_fluid[series] <= 1 + O_N_TOLERANCE else "FAIL"
         print(f"  {series}: {ratio:.3f} (make-up {make_up[series]:.3f}) | {lin_fluid[series]:.3f} {verdict}")

@@ -67,8 +67,8 @@ protected:
             Chunk& chunk = chunks_[static_cast<std::size_t>(c)];
             // Filled as locals (their buffers kept from the last build): each push_back writes the
             // vector's end, and the Chunk objects of neighbouring chunks, which the other threads
-            // fill, share cache lines. Filled in place, the list's build did 1.35x the work on 2
-            // threads that it did on 1 (docs/performance.md, "Session 25").
+            // fill, share cache lines. Filled in place, the list's build did 1.36-1.51x the work
+            // on 2 threads that it did on 1 (docs/performance.md, "Session 25").
             std::vector<std::uint32_t> j = std::move(chunk.j);
             std::vector<std::uint8_t> codes = std::move(chunk.shift);
             j.clear();
