@@ -235,3 +235,21 @@ def test_bad_skin_is_refused(value: float) -> None:
     scene.physics = replace(scene.physics, neighbour_skin=value)
     with pytest.raises(SceneError, match="neighbour_skin"):
         scene.validate()
+
+
+@pytest.mark.parametrize("count", [255, 256, 4097, 40_000])
+def test_candidate_list_chunks_keep_every_pair(count: int) -> None:
+    """The half-pair loop's list is built in chunks of points, one thread per chunk: 256 points
+    each for small sets, 2048 for large ones (candidate_list.hpp). Around those sizes, with a
+    partial last chunk, the list must hold exactly the pairs of the cells' half stencil (itself
+    checked against brute force above), after moves within half the skin, periodic on one axis."""
+    rng = np.random.default_rng(count)
+    lower, upper, periodic = (0.0, 0.0), (1.0, 1.0), (True, False)
+    support = 0.9 / np.sqrt(count)  # about 2.5 neighbours per point: the large case stays cheap
+    skin = skin_of(lower, upper, periodic, support, 0.2 * support)
+    points = uniform_points(rng, count, lower, upper)
+    moved = displaced(rng, points, lower, upper, periodic, 0.3 * skin)
+    half = moved_pairs(points, moved, lower, upper, periodic, support, 0.2 * support, "half")
+    listed = moved_pairs(points, moved, lower, upper, periodic, support, 0.2 * support, "listed")
+    assert len(half) > count
+    assert listed == half

@@ -15,6 +15,8 @@
 #include <limits>
 #include <vector>
 
+#include <omp.h>
+
 #include "sphlab/neighbours/cell_list.hpp"
 
 namespace sphlab {
@@ -31,9 +33,9 @@ public:
     };
 
     Candidates of(std::uint32_t k) const {
-        const Chunk& c = chunks_[k / chunk_points];
+        const Chunk& c = chunks_[k >> chunk_shift_];
         const std::uint32_t f = first_[k];
-        const bool last = (k + 1) % chunk_points == 0 || k + 1 == first_.size();  // of its chunk
+        const bool last = ((k + 1) & chunk_mask()) == 0 || k + 1 == first_.size();  // of its chunk
         const std::uint32_t end = last ? static_cast<std::uint32_t>(c.j.size()) : first_[k + 1];
         return {c.j.data() + f, periodic_ ? c.shift.data() + f : nullptr, end - f};
     }
@@ -60,6 +62,8 @@ protected:
         const Real reach2 = std::isfinite(reach) ? reach * reach * (1.0 + 1e-9) : std::numeric_limits<Real>::infinity();
         const std::uint32_t n = static_cast<std::uint32_t>(points.size());
         first_.resize(n);
+        chunk_shift_ = chunk_shift_for(n, omp_get_max_threads());
+        const std::uint32_t chunk_points = 1u << chunk_shift_;
         const std::ptrdiff_t chunks = (static_cast<std::ptrdiff_t>(n) + chunk_points - 1) / chunk_points;
         chunks_.resize(static_cast<std::size_t>(chunks));
 #pragma omp parallel for schedule(dynamic, 1)
@@ -92,8 +96,19 @@ protected:
         built_for_ = cells.sort_id();
     }
 
+    // Points per chunk (one thread builds a chunk): 2048, or fewer where that would leave fewer
+    // than 8 chunks per thread (at least 256). 10 040 points made 5 chunks of 2048, shared 3 : 2
+    // by two threads, so the build ran at most 1.63x faster on 2 (docs/performance.md, "Session 26").
+    // The candidates, and so the results, do not depend on it.
+    static int chunk_shift_for(std::uint32_t n, int threads) {
+        int shift = max_chunk_shift;
+        while (shift > min_chunk_shift && (n >> shift) < 8u * static_cast<std::uint32_t>(std::max(1, threads))) --shift;
+        return shift;
+    }
+
 private:
-    static constexpr std::uint32_t chunk_points = 2048;  // points per chunk, built by one thread
+    static constexpr int max_chunk_shift = 11, min_chunk_shift = 8;  // 2048 and 256 points
+    std::uint32_t chunk_mask() const { return (1u << chunk_shift_) - 1u; }
     static constexpr int shift_codes = Dim == 2 ? 9 : 27;  // 3 per axis: -extent, 0, +extent
 
     struct Chunk {
@@ -109,6 +124,7 @@ private:
 
     std::uint64_t built_for_ = 0;  // the sort_id the list was built for (0: none)
     bool periodic_ = false;
+    int chunk_shift_ = max_chunk_shift;  // log2 of the points per chunk of the last build
     std::array<Vec<Dim>, shift_codes> shifts_{};
     std::vector<Chunk> chunks_;
     std::vector<std::uint32_t> first_;  // per point: where its candidates start in its chunk
