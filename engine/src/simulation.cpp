@@ -25,6 +25,45 @@ std::string blow_up_message(Real t, std::int64_t s, std::int64_t pid, const std:
     return m.str();
 }
 
+// The pressure from a particle's updated density (Eq. 2.28); a wall keeps at least the reference
+// density (no suction).
+inline void finish_density_update(std::uint8_t kind, Real& density, Real& pressure, const TaitEOS& eos,
+                                  Real wall_density_floor) {
+    if (is_wall(kind)) density = std::max(density, wall_density_floor);
+    pressure = eos.pressure(density);
+}
+
+// The particle arrays a step's update loops touch, as raw pointers, with the equation of state.
+// The loops' lambdas capture a copy, which each thread keeps in registers; through ps_ the
+// compiler reloads a vector's data pointer after every store to a particle's double. The Verlet
+// update loop took about 20 % less time (docs/performance.md, "Session 26").
+template <int Dim>
+struct StepArrays {
+    Vec<Dim>* position;
+    Vec<Dim>* position_start;
+    Vec<Dim>* velocity;
+    Vec<Dim>* velocity_start;     // symplectic only
+    Vec<Dim>* velocity_previous;  // Verlet only
+    const Vec<Dim>* acceleration;
+    Real* density;
+    Real* density_start;          // symplectic only
+    Real* density_previous;       // Verlet only
+    const Real* density_rate;
+    Real* pressure;
+    const std::uint8_t* kind;
+    TaitEOS eos;
+    Real wall_density_floor;
+
+    StepArrays(ParticleSet<Dim>& ps, const TaitEOS& eos_, Real reference_density)
+        : position(ps.position.data()), position_start(ps.position_start.data()), velocity(ps.velocity.data()),
+          velocity_start(ps.velocity_start.data()), velocity_previous(ps.velocity_previous.data()),
+          acceleration(ps.acceleration.data()), density(ps.density.data()), density_start(ps.density_start.data()),
+          density_previous(ps.density_previous.data()), density_rate(ps.density_rate.data()),
+          pressure(ps.pressure.data()), kind(ps.kind.data()), eos(eos_), wall_density_floor(reference_density) {}
+
+    void finish(std::ptrdiff_t i) const { finish_density_update(kind[i], density[i], pressure[i], eos, wall_density_floor); }
+};
+
 }  // namespace
 
 BlowUp::BlowUp(Real t, std::int64_t s, std::int64_t pid, const std::string& why)
@@ -381,8 +420,7 @@ void Simulation<Dim>::interact() {
 
 template <int Dim>
 void Simulation<Dim>::finish_update(std::ptrdiff_t i) {
-    if (is_wall(ps_.kind[i])) ps_.density[i] = std::max(ps_.density[i], config_.reference_density);  // no suction
-    ps_.pressure[i] = eos_.pressure(ps_.density[i]);
+    finish_density_update(ps_.kind[i], ps_.density[i], ps_.pressure[i], eos_, config_.reference_density);
 }
 
 // Periodic wrap-around happens only here, right before sorting: between sorts a particle that
@@ -438,6 +476,8 @@ typename Simulation<Dim>::StepCheck Simulation<Dim>::update_particles(Real dt, R
         // memory, it would read again after every store to a particle's double).
         auto update_i = update;
         const StateLimits<Dim> limits = state_limits_;
+        const Vec<Dim>* const x = ps_.position.data();
+        const Vec<Dim>* const x_start = ps_.position_start.data();
 #pragma omp for SPHLAB_PARTICLE_SCHEDULE
         for (std::ptrdiff_t i = 0; i < n; ++i) {
             update_i(i);
@@ -445,7 +485,7 @@ typename Simulation<Dim>::StepCheck Simulation<Dim>::update_particles(Real dt, R
             if (!poses.empty()) pose_particle(i, poses);
             if (mirror) reflect_particle(i);
             if (i < first && state_fault(ps_, i, limits) != StateFault::none) first = i;
-            d2 = std::max(d2, (ps_.position[i] - ps_.position_start[i]).squaredNorm());
+            d2 = std::max(d2, (x[i] - x_start[i]).squaredNorm());
         }
     }
     return {first == n ? -1 : first, std::sqrt(d2)};
@@ -459,22 +499,27 @@ typename Simulation<Dim>::StepCheck Simulation<Dim>::symplectic_step(Real dt) {
     // The predictor also sets the bodies' poses at mid-step and measures how far the particles
     // moved (one pass).
     const std::vector<Pose<Dim>> mid_poses = body_poses(time_ + half);
+    const StepArrays<Dim> arrays(ps_, eos_, config_.reference_density);
     Real d2 = 0.0;
-#pragma omp parallel for SPHLAB_PARTICLE_SCHEDULE reduction(max : d2)
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
-        ps_.position_start[i] = ps_.position[i];
-        ps_.velocity_start[i] = ps_.velocity[i];
-        ps_.density_start[i] = ps_.density[i];
-        if (is_fluid(ps_.kind[i])) {
-            ps_.position[i] += half * ps_.velocity[i];
-            ps_.velocity[i] += half * ps_.acceleration[i];
-        } else if (is_buffer(ps_.kind[i])) {
-            ps_.position[i] += half * ps_.velocity[i];
+#pragma omp parallel reduction(max : d2)
+    {
+        const StepArrays<Dim> a = arrays;  // this thread's copy
+#pragma omp for SPHLAB_PARTICLE_SCHEDULE
+        for (std::ptrdiff_t i = 0; i < n; ++i) {
+            a.position_start[i] = a.position[i];
+            a.velocity_start[i] = a.velocity[i];
+            a.density_start[i] = a.density[i];
+            if (is_fluid(a.kind[i])) {
+                a.position[i] += half * a.velocity[i];
+                a.velocity[i] += half * a.acceleration[i];
+            } else if (is_buffer(a.kind[i])) {
+                a.position[i] += half * a.velocity[i];
+            }
+            a.density[i] += half * a.density_rate[i];
+            a.finish(i);
+            if (!mid_poses.empty()) pose_particle(i, mid_poses);
+            d2 = std::max(d2, (a.position[i] - a.position_start[i]).squaredNorm());
         }
-        ps_.density[i] += half * ps_.density_rate[i];
-        finish_update(i);
-        if (!mid_poses.empty()) pose_particle(i, mid_poses);
-        d2 = std::max(d2, (ps_.position[i] - ps_.position_start[i]).squaredNorm());
     }
     if (!sorts_every_step()) {
         // The corrector's pass sees the predicted positions: sort again first if they may have
@@ -487,16 +532,17 @@ typename Simulation<Dim>::StepCheck Simulation<Dim>::symplectic_step(Real dt) {
     }
     interact();
     record_body_forces(time_ + half);
-    return update_particles(dt, time_ + dt, [this, dt, half](std::ptrdiff_t i) {
-        const Real eps = -ps_.density_rate[i] / ps_.density[i] * dt;
-        ps_.density[i] = ps_.density_start[i] * (2.0 - eps) / (2.0 + eps);
-        if (is_fluid(ps_.kind[i])) {
-            ps_.velocity[i] = ps_.velocity_start[i] + dt * ps_.acceleration[i];
-            ps_.position[i] = ps_.position_start[i] + half * (ps_.velocity[i] + ps_.velocity_start[i]);
-        } else if (is_buffer(ps_.kind[i])) {
-            ps_.position[i] = ps_.position_start[i] + dt * ps_.velocity[i];
+    return update_particles(dt, time_ + dt, [a = StepArrays<Dim>(ps_, eos_, config_.reference_density), dt,
+                                             half](std::ptrdiff_t i) {
+        const Real eps = -a.density_rate[i] / a.density[i] * dt;
+        a.density[i] = a.density_start[i] * (2.0 - eps) / (2.0 + eps);
+        if (is_fluid(a.kind[i])) {
+            a.velocity[i] = a.velocity_start[i] + dt * a.acceleration[i];
+            a.position[i] = a.position_start[i] + half * (a.velocity[i] + a.velocity_start[i]);
+        } else if (is_buffer(a.kind[i])) {
+            a.position[i] = a.position_start[i] + dt * a.velocity[i];
         }
-        finish_update(i);
+        a.finish(i);
     });
 }
 
@@ -505,21 +551,24 @@ template <int Dim>
 typename Simulation<Dim>::StepCheck Simulation<Dim>::verlet_step(Real dt) {
     const bool euler = (verlet_counter_ % config_.verlet_correction_interval) == 0;
     record_body_forces(time_);  // (the update below moves no body particle)
-    const StepCheck check = update_particles(dt, time_ + dt, [this, dt, euler](std::ptrdiff_t i) {
+    const Real step = euler ? dt : 2.0 * dt, half_dt2 = 0.5 * dt * dt;
+    const StepCheck check = update_particles(dt, time_ + dt, [a = StepArrays<Dim>(ps_, eos_, config_.reference_density),
+                                                              dt, step, half_dt2, euler](std::ptrdiff_t i) {
         // From here on the previous state is this step's start (restore_start_state).
-        ps_.position_start[i] = ps_.position[i];
-        const Real rho_base = euler ? ps_.density[i] : ps_.density_previous[i];
-        ps_.density_previous[i] = ps_.density[i];
-        ps_.density[i] = rho_base + (euler ? dt : 2.0 * dt) * ps_.density_rate[i];
-        const Vec<Dim> v_base = euler ? ps_.velocity[i] : ps_.velocity_previous[i];
-        ps_.velocity_previous[i] = ps_.velocity[i];
-        if (is_fluid(ps_.kind[i])) {
-            ps_.position[i] += dt * ps_.velocity[i] + (0.5 * dt * dt) * ps_.acceleration[i];
-            ps_.velocity[i] = v_base + (euler ? dt : 2.0 * dt) * ps_.acceleration[i];
-        } else if (is_buffer(ps_.kind[i])) {
-            ps_.position[i] += dt * ps_.velocity[i];
+        a.position_start[i] = a.position[i];
+        const Real rho = a.density[i];
+        a.density[i] = (euler ? rho : a.density_previous[i]) + step * a.density_rate[i];
+        a.density_previous[i] = rho;
+        const Vec<Dim> v = a.velocity[i];
+        const Vec<Dim> v_base = euler ? v : a.velocity_previous[i];
+        a.velocity_previous[i] = v;
+        if (is_fluid(a.kind[i])) {
+            a.position[i] += dt * v + half_dt2 * a.acceleration[i];
+            a.velocity[i] = v_base + step * a.acceleration[i];
+        } else if (is_buffer(a.kind[i])) {
+            a.position[i] += dt * v;
         }
-        finish_update(i);
+        a.finish(i);
     });
     ++verlet_counter_;
     return check;
