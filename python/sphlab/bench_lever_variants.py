@@ -128,6 +128,14 @@ VARIANTS: dict[str, Variant] = {
                                          "(commit f1c26d6): each push_back wrote its chunk's vector header, which "
                                          "shares a cache line with the neighbouring chunks' that the other thread "
                                          "fills", commit="f1c26d6"),
+    "list_chunks_2048": Variant("i", "the engine before the candidate list's chunks shrank for small lists (commit "
+                                     "9e28966: always 2048 points, so 10 040 points made 5 chunks, shared 3 : 2 by two "
+                                     "threads; also before the update loops' raw pointers: compare with "
+                                     "update_through_particle_set)", commit="9e28966"),
+    "update_through_particle_set": Variant("i", "the engine before the step's update loops read and wrote the particles "
+                                                "through raw pointers copied per thread (commit 9ac639b): through ps_, "
+                                                "the compiler reloads each vector's data pointer after every store",
+                                           commit="9ac639b"),
     "unpadded_sums": Variant("d", "each particle's sums in the half-pair loop unpadded (24 bytes in 2-D, where the "
                                   "default pads them to 32 so that none straddles two cache lines)",
                              "-DSPHLAB_PAD_SUMS=0"),
