@@ -114,7 +114,21 @@ def test_scaling_quick_writes_complete_results(scaling_quick):
     assert (out / "bench_scaling.png").stat().st_size > 0
     assert set(ds["scene"].values) == {"dambreak_2d", "taylor_green_2d", "still_water_3d"}
     assert set(ds["threads"].values.tolist()) == {1, 2}
-    assert ds.sizes["case"] == 8 and (ds["cost_ns"] > 0).all() and (ds["steps"] >= 10).all()
+    # 4 sizes at 1 and 2 threads, and each as 2 1-thread copies at once (the ceiling)
+    assert ds.sizes["case"] == 12 and (ds["cost_ns"] > 0).all() and (ds["steps"] >= 10).all()
+    copies = ds["copies"] > 1
+    assert int(copies.sum()) == 4 and (ds["threads"].where(copies, drop=True) == 2).all()
+    two = (ds["threads"] == 2) & ~copies
+    for name in ("speed_up", "ceiling", "of_ceiling"):  # on the 2-thread rows only
+        assert bool(np.isfinite(ds[name].where(two, drop=True)).all()) and bool(ds[name].where(~two, drop=True).isnull().all())
+    for case in ds["case"].values[two.values]:
+        scene, n = str(ds["scene"].sel(case=case).values), int(ds["particles"].sel(case=case))
+        size = (ds["scene"] == scene) & (ds["particles"] == n)
+        rate = {key: float(ds["particle_steps_per_s"].where(size & sel, drop=True).item())
+                for key, sel in (("one", (ds["threads"] == 1)), ("two", two), ("copies", copies))}
+        assert float(ds["speed_up"].sel(case=case)) == pytest.approx(rate["two"] / rate["one"], rel=1e-12)
+        assert float(ds["ceiling"].sel(case=case)) == pytest.approx(rate["copies"] / rate["one"], rel=1e-12)
+        assert float(ds["of_ceiling"].sel(case=case)) == pytest.approx(rate["two"] / rate["copies"], rel=1e-12)
     assert set(ds["series"].values) == {f"{s}/t{t}" for s in ("dambreak_2d", "taylor_green_2d", "still_water_3d")
                                         for t in (1, 2)}
     assert (ds["cost_max_over_min"] >= 1).all() and (ds["cost_fluid_max_over_min"] >= 1).all()
@@ -125,8 +139,10 @@ def test_scaling_quick_writes_complete_results(scaling_quick):
     # the scenes' make-up ratio: the fluid shares' max/min per series, 1 without walls
     for series in ds["series"].values:
         scene, threads = series.split("/t")
-        rows = (ds["scene"] == scene) & (ds["threads"] == int(threads))
+        rows = (ds["scene"] == scene) & (ds["threads"] == int(threads)) & ~copies
         share = (ds["fluid_particles"] / ds["particles"]).where(rows, drop=True)
+        cost = ds["cost_ns"].where(rows, drop=True)  # the O(N) ratio leaves the ceiling's copies out
+        assert float(ds["cost_max_over_min"].sel(series=series)) == pytest.approx(float(cost.max() / cost.min()), rel=1e-12)
         ratio = float(ds["fluid_share_max_over_min"].sel(series=series))
         assert ratio == pytest.approx(float(share.max() / share.min()), rel=1e-12)
         assert (ratio > 1.0) == (scene != "taylor_green_2d" and share.size > 1)  # walls, and sizes to compare

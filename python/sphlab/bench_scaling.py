@@ -9,7 +9,10 @@ at 1e4, 3 % at 1e6), and a wall particle with no fluid in reach skips its neighb
 the first ratio also measures the scene's make-up (reported beside it as the ratio of fluid
 shares: what an engine with a flat cost per fluid particle-step and free idle walls would show,
 1.31 for the dam break from 1e4 to 1e6, beyond 25 % by itself), and the O(N) verdict is on the
-cost per fluid particle-step; the wall-free Taylor-Green series has one cost. And the shared-machine
+cost per fluid particle-step; the wall-free Taylor-Green series has one cost. Beside each size's
+multi-thread run, as many 1-thread copies of it at once (the machine's ceiling for that size: a
+shared host gives memory-bound large sizes more of a second core than compute-bound small ones),
+and each multi-thread run's speed-up as a fraction of it (``--no-ceiling`` skips them). And the shared-machine
 check: a 2-thread run with the other core kept busy by a CPU-burning subprocess, under each
 OpenMP wait policy, as the slowdown against the same run unloaded. Each policy runs in its own
 persistent subprocess with a controlled environment, all advanced side by side, because libgomp
@@ -78,30 +81,67 @@ def scene_for(name: str, target: float) -> Any:
 
 
 def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d: Sequence[float],
-                  threads: Sequence[int], quick: bool, repeats: int, wait: float = 0.0) -> list[dict[str, Any]]:
+                  threads: Sequence[int], quick: bool, repeats: int, wait: float = 0.0,
+                  ceiling: bool = True) -> list[dict[str, Any]]:
     """Each scene's sizes and thread counts timed side by side (:func:`sphlab.bench.time_side_by_side`:
     every (size, threads) built, then all advanced in turn, each its share of ``repeats`` x
-    default_steps steps per round), after waiting up to ``wait`` s for idle CPUs."""
+    default_steps steps per round), after waiting up to ``wait`` s for idle CPUs. With ``ceiling``,
+    each size also runs as as many 1-thread copies at once as the largest thread count (record
+    ``copies`` > 1, ``threads`` the cores in use): the speed-up the machine gives independent work
+    at that size, the ceiling of the multi-thread run's (:func:`thread_speed_ups`)."""
     records: list[dict[str, Any]] = []
+    most = max(threads)
     for name, sizes in (("dambreak_2d", sizes_2d), ("taylor_green_2d", sizes_tg), ("still_water_3d", sizes_3d)):
         if not sizes:
             continue
         variants, steps = {}, {}
         for target in sizes:
             scene = scene_for(name, target)
-            for t in threads:
-                key = f"{name}/N{target:.0e}/t{t}"
-                variants[key] = (scene, t, 1)
+            runs = [(f"{name}/N{target:.0e}/t{t}", t, 1) for t in threads]
+            if ceiling and most > 1:
+                runs.append((f"{name}/N{target:.0e}/copies{most}", 1, most))
+            for key, t, copies in runs:
+                variants[key] = (scene, t, copies)
                 # at least ROUNDS chunks for the largest size: its steps are long, the drift seconds
                 steps[key] = max(repeats * bench.default_steps(int(target), quick), 0 if quick else ROUNDS * bench.CHUNK_STEPS)
         idle = wait_idle(max(threads) - 0.3, wait)
         rounds = max(1, min(steps.values()) // (5 if quick else bench.CHUNK_STEPS))
-        for rec in bench.time_side_by_side(variants, steps, rounds).values():
-            print(f"  {name}: N={rec['particles']} threads={rec['threads']} {rec['cost_ns']:.0f} ns/part-step, "
+        for key, rec in bench.time_side_by_side(variants, steps, rounds).items():
+            copies = variants[key][2]
+            what = f"{copies} 1-thread copies" if copies > 1 else f"threads={rec['threads']}"
+            print(f"  {name}: N={rec['particles']} {what} {rec['cost_ns']:.0f} ns/part-step, "
                   f"{rec['cost_ns_fluid']:.0f} per fluid particle-step (load {rec['load_1min']:.2f}, {idle:.2f} CPUs "
                   f"idle before)", flush=True)
-            records.append({**rec, "scene": name, "idle_cpus": idle})
+            records.append({**rec, "scene": name, "idle_cpus": idle, "copies": copies})
     return records
+
+
+def thread_speed_ups(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per multi-thread record that has a 1-thread run and a copies run of its size beside it:
+    its ``speed_up`` over 1 thread, the ``ceiling`` (the copies' throughput over 1 thread's: what
+    the machine gives that many independent 1-thread runs of the size at once) and their ratio
+    ``of_ceiling``. Where the ceiling itself changes with N (memory-bound large sizes gain more
+    from a second core than compute-bound small ones on a shared host), so does the multi-thread
+    cost per particle-step, whatever the engine does."""
+    out = []
+    for r in records:
+        if r.get("copies", 1) > 1 or r["threads"] == 1:
+            continue
+        same = [q for q in records if (q["scene"], q["particles"]) == (r["scene"], r["particles"])]
+        one = next((q for q in same if q["threads"] == 1 and q.get("copies", 1) == 1), None)
+        cop = next((q for q in same if q.get("copies", 1) == r["threads"]), None)
+        if one is None or cop is None:
+            continue
+        speed_up = r["particle_steps_per_s"] / one["particle_steps_per_s"]
+        ceiling = cop["particle_steps_per_s"] / one["particle_steps_per_s"]
+        out.append({"scene": r["scene"], "particles": r["particles"], "threads": r["threads"], "speed_up": speed_up,
+                    "ceiling": ceiling, "of_ceiling": speed_up / ceiling})
+    return out
+
+
+def threaded(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The records of single simulations (not the ceiling's copies)."""
+    return [r for r in records if r.get("copies", 1) == 1]
 
 
 def linearity(records: list[dict[str, Any]], cost: str = "cost_ns") -> dict[str, float]:
@@ -270,6 +310,10 @@ def policy_rounds(rounds: int, out: Path, steps: int = 200, chunk_steps: int = 2
 SCALING_VARS = ("particles", "fluid_particles", "threads", "steps", "wall_time", "particle_steps_per_s", "cost_ns",
                 "cost_ns_fluid", "load_1min")
 IDLE = ("1", "idle CPUs over 0.25 s just before the run (/proc/stat)")
+SPEED_UP_VARS = {"speed_up": "throughput over the 1-thread run of the same size, side by side",
+                 "ceiling": "throughput of as many 1-thread copies at once as threads, over one 1-thread run: "
+                            "what the machine gives independent work at this size",
+                 "of_ceiling": "speed_up / ceiling"}
 POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OMP_DISPLAY_ENV)"),
                "preloaded_libgomp": ("1", "1: libgomp loaded before sphlab (its GOMP_SPINCOUNT default did not apply)"),
                "adapt_threads": ("1", "1: the run may use fewer threads while another process shares a core "
@@ -289,15 +333,28 @@ POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OM
 
 def to_dataset(records: list[dict[str, Any]], policies: list[dict[str, Any]], lin: dict[str, float],
                lin_fluid: dict[str, float], make_up: dict[str, float], attrs: dict[str, Any]) -> xr.Dataset:
-    """Scaling rows on ``case``, policy rows on ``policy``, the O(N) ratios (per particle-step and per
-    fluid particle-step, and the scenes' make-up ratio) on ``series``."""
-    ds = xr.Dataset(coords={"case": [f"{r['scene']}:N{r['particles']}:t{r['threads']}" for r in records],
+    """Scaling rows on ``case`` (the ceiling's copies too, ``copies`` > 1), with the multi-thread
+    rows' speed-up, ceiling and fraction of it (:func:`thread_speed_ups`; NaN on other rows), policy
+    rows on ``policy``, the O(N) ratios (per particle-step and per fluid particle-step, and the
+    scenes' make-up ratio) on ``series``."""
+    def label(r: dict[str, Any]) -> str:
+        copies = r.get("copies", 1)
+        return f"{r['scene']}:N{r['particles']}:" + (f"copies{copies}" if copies > 1 else f"t{r['threads']}")
+
+    ds = xr.Dataset(coords={"case": [label(r) for r in records],
                             "policy": [p["policy"] for p in policies], "series": list(lin)})
     for key in SCALING_VARS:
         units, long_name = bench.VARIABLES[key]
         ds[key] = ("case", np.array([r[key] for r in records]), {"units": units, "long_name": long_name})
     ds["scene"] = ("case", np.array([r["scene"] for r in records], dtype=object))
     ds["idle_cpus"] = ("case", np.array([r["idle_cpus"] for r in records]), {"units": IDLE[0], "long_name": IDLE[1]})
+    ds["copies"] = ("case", np.array([r.get("copies", 1) for r in records]), {
+        "units": "1", "long_name": "independent 1-thread simulations run at once (1: one simulation on `threads` threads)"})
+    ups = {(u["scene"], u["particles"], u["threads"]): u for u in thread_speed_ups(records)}
+    for key, long_name in SPEED_UP_VARS.items():
+        ds[key] = ("case", np.array([ups[(r["scene"], r["particles"], r["threads"])][key]
+                                     if r.get("copies", 1) == 1 and (r["scene"], r["particles"], r["threads"]) in ups
+                                     else np.nan for r in records]), {"units": "1", "long_name": long_name})
     for key, (units, long_name) in POLICY_VARS.items():
         ds[f"policy_{key}"] = ("policy", np.array([p[key] for p in policies]), {"units": units, "long_name": long_name})
     ds["policy_env"] = ("policy", np.array([p["env"] for p in policies], dtype=object))
@@ -320,6 +377,7 @@ def plot(records: list[dict[str, Any]], policies: list[dict[str, Any]], path: Pa
     import matplotlib.pyplot as plt
 
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.5))
+    records = threaded(records)
     for key in dict.fromkeys((r["scene"], r["threads"]) for r in records):
         rs = sorted((r for r in records if (r["scene"], r["threads"]) == key), key=lambda r: r["particles"])
         line, = ax.semilogx([r["particles"] for r in rs], [r["cost_ns"] for r in rs],
@@ -360,6 +418,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--sizes-tg", default=None, help="periodic Taylor-Green sizes (default 1e4,3e4,1e5,3e5,1e6)")
     ap.add_argument("--sizes-3d", default=None, help="3-D still-water sizes (default 2e4,1e5,2e5)")
     ap.add_argument("--threads", default="1,2")
+    ap.add_argument("--no-ceiling", action="store_true",
+                    help="skip the ceiling runs (per size, as many 1-thread copies at once as the most threads)")
     ap.add_argument("--shared-size", type=float, default=None, help="dam-break size of the shared check (1e4)")
     ap.add_argument("--repeats", type=int, default=None, help="interleaved repeats (default 2; 1 with --quick)")
     ap.add_argument("--wait-idle", type=float, default=None,
@@ -391,12 +451,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"load average at start: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} on {os.cpu_count()} CPUs")
     start = time.perf_counter()
     wait = args.wait_idle if args.wait_idle is not None else (0.0 if args.quick else 30.0)
-    records = scaling_cases(sizes_2d, sizes_tg, sizes_3d, threads, args.quick, repeats, wait)
-    lin, lin_fluid, make_up = linearity(records), linearity(records, "cost_ns_fluid"), make_up_ratio(records)
+    records = scaling_cases(sizes_2d, sizes_tg, sizes_3d, threads, args.quick, repeats, wait, not args.no_ceiling)
+    single = threaded(records)
+    lin, lin_fluid, make_up = linearity(single), linearity(single, "cost_ns_fluid"), make_up_ratio(single)
     policies = shared_machine(shared_size, bench.default_steps(int(shared_size), args.quick), 2, repeats, wait)
     end_load = os.getloadavg()
     options = {"sizes_2d": sizes_2d, "sizes_tg": sizes_tg, "sizes_3d": sizes_3d, "threads": threads, "quick": args.quick,
-               "repeats": repeats, "shared_size": shared_size, "wait_idle": wait}
+               "repeats": repeats, "shared_size": shared_size, "wait_idle": wait, "ceiling": not args.no_ceiling}
     attrs = provenance_attrs(options, max(threads), time.perf_counter() - start, extra={
         **bench.machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
         "integrator": "verlet", "benchmark": "sphlab cost per particle-step against N, threads and wait policy"})
@@ -406,6 +467,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     print("\n| scene | N | fluid | threads | steps | ns/part-step | ns/fluid part-step | Mpart-steps/s | load | "
           "idle CPUs before |\n|---|---|---|---|---|---|---|---|---|---|")
     for r in records:
+        if r["copies"] > 1:
+            continue
         print(f"| {r['scene']} | {r['particles']} | {r['fluid_particles']} | {r['threads']} | {r['steps']} | "
               f"{r['cost_ns']:.0f} | {r['cost_ns_fluid']:.0f} | "
               f"{r['particle_steps_per_s'] / 1e6:.2f} | {r['load_1min']:.2f} | {r['idle_cpus']:.2f} |")
@@ -414,6 +477,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     for series, ratio in lin.items():
         verdict = "PASS" if lin_fluid[series] <= 1 + O_N_TOLERANCE else "FAIL"
         print(f"  {series}: {ratio:.3f} (make-up {make_up[series]:.3f}) | {lin_fluid[series]:.3f} {verdict}")
+    ups = thread_speed_ups(records)
+    if ups:
+        print("\nSpeed-up over 1 thread per size, the machine's ceiling (1-thread copies at once) and the fraction of it:")
+        for scene in dict.fromkeys(u["scene"] for u in ups):
+            print(f"  {scene}: " + ", ".join(f"N={u['particles']} t{u['threads']} {u['speed_up']:.2f} / {u['ceiling']:.2f}"
+                                            f" = {u['of_ceiling']:.2f}" for u in ups if u["scene"] == scene))
     print("\n| policy | effective GOMP_SPINCOUNT | adapts threads | unloaded (s) | idle CPUs before | other core busy (s)"
           " | slowdown |\n|---|---|---|---|---|---|---|")
     for p in policies:
