@@ -87,3 +87,15 @@ def test_simulations_advanced_in_turn_match_each_run_alone():
         got = fields(sim)
         for name in ref:
             assert np.array_equal(got[name], ref[name]), name
+
+
+def test_more_threads_than_cores_is_bitwise_too():
+    """Three threads on this 2-core host: the threads are put aside in turn, so the tiles of a
+    colour are often taken from another thread's block (neighbours/tile_share.hpp), and an uneven
+    thread count splits the blocks unevenly. Every tile must still run exactly once: results
+    equal the 1-thread run's bitwise."""
+    scene = taylor_green(40, end_time=0.03)
+    one, three = (run(copy.deepcopy(scene), threads=t, progress=False, adapt_threads=False).drop_attrs()
+                  for t in (1, 3))
+    for name, var in one.data_vars.items():
+        assert np.array_equal(var.values, three[name].values, equal_nan=True), name

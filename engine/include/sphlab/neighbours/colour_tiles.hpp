@@ -83,6 +83,9 @@ public:
     // The tiles of colour q are tile(colour_begin(q)) .. tile(colour_begin(q + 1) - 1).
     std::size_t colour_begin(std::size_t q) const { return colour_start_[q]; }
     std::uint32_t tile(std::size_t k) const { return order_[k]; }
+    // A tile's lowest stored point (its first row's first). Within a colour the tiles come in
+    // increasing order of it (x fastest, the slowest axis last, as the storage).
+    std::uint32_t first_point(std::uint32_t tile) const { return ranges_[tile_first_range_[tile]][0]; }
 
     // Calls f(k) for the stored points k of a tile, in storage order.
     template <class F>

@@ -21,9 +21,12 @@
 #include <cstddef>
 #include <vector>
 
+#include <omp.h>
+
 #include "sphlab/core/vector_isa.hpp"
 #include "sphlab/neighbours/half_pair_list.hpp"
 #include "sphlab/neighbours/mirror_pair_list.hpp"
+#include "sphlab/neighbours/tile_share.hpp"
 #include "sphlab/solver/half_pair_batch.hpp"
 #include "sphlab/solver/interaction.hpp"
 
@@ -332,18 +335,21 @@ void compute_interactions_half_pairs(ParticleSet<Dim>& ps, const CellList<Dim>& 
     };
 
     Real max_visc = 0.0, max_acc2 = 0.0;
-#pragma omp parallel
+    static thread_local TileShare<Dim> callers_share;
+    TileShare<Dim>& share = callers_share;  // the calling thread's, also inside the parallel region
+#pragma omp parallel reduction(max : max_visc)
     {
+#pragma omp single nowait
+        share.plan(tiles, static_cast<std::size_t>(n), omp_get_num_threads());
 #pragma omp for SPHLAB_PARTICLE_SCHEDULE
         for (std::ptrdiff_t i = 0; i < n; ++i) {
             pr2[i] = pressure[i] / (rho[i] * rho[i]);
             if (cut) cut[i] = is_cut_wall(kind[i], pos[i], prm);
-        }
+        }  // (its barrier also publishes the plan)
+        const int me = omp_get_thread_num();
         for (std::size_t q = 0; q < tiles.colour_count(); ++q) {
-            const std::ptrdiff_t first = tiles.colour_begin(q), last = tiles.colour_begin(q + 1);
-#pragma omp for schedule(dynamic, 1) reduction(max : max_visc)
-            for (std::ptrdiff_t t = first; t < last; ++t)
-                max_visc = std::max(max_visc, run_flattened(tile_pairs, tiles.tile(t)));
+            share.run(tiles, q, me, [&](std::uint32_t tile) { max_visc = std::max(max_visc, run_flattened(tile_pairs, tile)); });
+#pragma omp barrier
         }
 #pragma omp for SPHLAB_PARTICLE_SCHEDULE reduction(max : max_acc2)
         for (std::ptrdiff_t i = 0; i < n; ++i) {
