@@ -136,6 +136,10 @@ VARIANTS: dict[str, Variant] = {
                                                 "through raw pointers copied per thread (commit 9ac639b): through ps_, "
                                                 "the compiler reloads each vector's data pointer after every store",
                                            commit="9ac639b"),
+    "tiles_one_by_one": Variant("i", "the engine before a colour's tiles went first to the thread that owns their "
+                                     "points (commit 37cebf8): every tile handed out to whichever thread was free "
+                                     "(schedule(dynamic, 1)), so both threads touched all the particles",
+                                commit="37cebf8"),
     "unpadded_sums": Variant("d", "each particle's sums in the half-pair loop unpadded (24 bytes in 2-D, where the "
                                   "default pads them to 32 so that none straddles two cache lines)",
                              "-DSPHLAB_PAD_SUMS=0"),
