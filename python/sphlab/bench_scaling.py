@@ -331,8 +331,9 @@ POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OM
                "idle_cpus_loaded": ("1", "idle CPUs over 0.25 s with the burner running, before the loaded run")}
 
 
-def to_dataset(records: list[dict[str, Any]], policies: list[dict[str, Any]], lin: dict[str, float],
-               lin_fluid: dict[str, float], make_up: dict[str, float], attrs: dict[str, Any]) -> xr.Dataset:
+def to_dataset(records: list[dict[str, Any]], speed_ups: list[dict[str, Any]], policies: list[dict[str, Any]],
+               lin: dict[str, float], lin_fluid: dict[str, float], make_up: dict[str, float],
+               attrs: dict[str, Any]) -> xr.Dataset:
     """Scaling rows on ``case`` (the ceiling's copies too, ``copies`` > 1), with the multi-thread
     rows' speed-up, ceiling and fraction of it (:func:`thread_speed_ups`; NaN on other rows), policy
     rows on ``policy``, the O(N) ratios (per particle-step and per fluid particle-step, and the
@@ -350,7 +351,7 @@ def to_dataset(records: list[dict[str, Any]], policies: list[dict[str, Any]], li
     ds["idle_cpus"] = ("case", np.array([r["idle_cpus"] for r in records]), {"units": IDLE[0], "long_name": IDLE[1]})
     ds["copies"] = ("case", np.array([r.get("copies", 1) for r in records]), {
         "units": "1", "long_name": "independent 1-thread simulations run at once (1: one simulation on `threads` threads)"})
-    ups = {(u["scene"], u["particles"], u["threads"]): u for u in thread_speed_ups(records)}
+    ups = {(u["scene"], u["particles"], u["threads"]): u for u in speed_ups}
     for key, long_name in SPEED_UP_VARS.items():
         ds[key] = ("case", np.array([ups[(r["scene"], r["particles"], r["threads"])][key]
                                      if r.get("copies", 1) == 1 and (r["scene"], r["particles"], r["threads"]) in ups
@@ -452,7 +453,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     start = time.perf_counter()
     wait = args.wait_idle if args.wait_idle is not None else (0.0 if args.quick else 30.0)
     records = scaling_cases(sizes_2d, sizes_tg, sizes_3d, threads, args.quick, repeats, wait, not args.no_ceiling)
-    single = threaded(records)
+    single, ups = threaded(records), thread_speed_ups(records)
     lin, lin_fluid, make_up = linearity(single), linearity(single, "cost_ns_fluid"), make_up_ratio(single)
     policies = shared_machine(shared_size, bench.default_steps(int(shared_size), args.quick), 2, repeats, wait)
     end_load = os.getloadavg()
@@ -462,13 +463,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         **bench.machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
         "integrator": "verlet", "benchmark": "sphlab cost per particle-step against N, threads and wait policy"})
     args.out.mkdir(parents=True, exist_ok=True)
-    write_dataset(to_dataset(records, policies, lin, lin_fluid, make_up, attrs), args.out / "bench_scaling.nc")
+    write_dataset(to_dataset(records, ups, policies, lin, lin_fluid, make_up, attrs), args.out / "bench_scaling.nc")
     plot(records, policies, args.out / "bench_scaling.png")
     print("\n| scene | N | fluid | threads | steps | ns/part-step | ns/fluid part-step | Mpart-steps/s | load | "
           "idle CPUs before |\n|---|---|---|---|---|---|---|---|---|---|")
-    for r in records:
-        if r["copies"] > 1:
-            continue
+    for r in single:
         print(f"| {r['scene']} | {r['particles']} | {r['fluid_particles']} | {r['threads']} | {r['steps']} | "
               f"{r['cost_ns']:.0f} | {r['cost_ns_fluid']:.0f} | "
               f"{r['particle_steps_per_s'] / 1e6:.2f} | {r['load_1min']:.2f} | {r['idle_cpus']:.2f} |")
@@ -477,7 +476,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     for series, ratio in lin.items():
         verdict = "PASS" if lin_fluid[series] <= 1 + O_N_TOLERANCE else "FAIL"
         print(f"  {series}: {ratio:.3f} (make-up {make_up[series]:.3f}) | {lin_fluid[series]:.3f} {verdict}")
-    ups = thread_speed_ups(records)
     if ups:
         print("\nSpeed-up over 1 thread per size, the machine's ceiling (1-thread copies at once) and the fraction of it:")
         for scene in dict.fromkeys(u["scene"] for u in ups):

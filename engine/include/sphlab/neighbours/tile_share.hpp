@@ -57,10 +57,10 @@ public:
     void run(const Tiles& tiles, std::size_t q, int me, Run&& run) {
         Block* colour = blocks_.get() + q * static_cast<std::size_t>(threads_);
         std::uint32_t k = 0;
-        while (claim_front(colour[me], k)) run(tiles.tile(k));
+        while (claim(colour[me], true, k)) run(tiles.tile(k));
         for (int s = 1; s < threads_; ++s) {
             Block& other = colour[(me + s) % threads_];
-            while (claim_back(other, k)) run(tiles.tile(k));
+            while (claim(other, false, k)) run(tiles.tile(k));
         }
     }
 
@@ -73,24 +73,15 @@ private:
     static std::uint64_t pack(std::uint32_t front, std::uint32_t back) {
         return static_cast<std::uint64_t>(back) << 32 | front;
     }
-    static bool claim_front(Block& b, std::uint32_t& k) {
+    // Takes the block's first position (from_front) or its last into k; false once it is empty.
+    static bool claim(Block& b, bool from_front, std::uint32_t& k) {
         std::uint64_t v = b.range.load(std::memory_order_relaxed);
         while (true) {
             const auto front = static_cast<std::uint32_t>(v), back = static_cast<std::uint32_t>(v >> 32);
             if (front >= back) return false;
-            if (b.range.compare_exchange_weak(v, pack(front + 1, back), std::memory_order_relaxed)) {
-                k = front;
-                return true;
-            }
-        }
-    }
-    static bool claim_back(Block& b, std::uint32_t& k) {
-        std::uint64_t v = b.range.load(std::memory_order_relaxed);
-        while (true) {
-            const auto front = static_cast<std::uint32_t>(v), back = static_cast<std::uint32_t>(v >> 32);
-            if (front >= back) return false;
-            if (b.range.compare_exchange_weak(v, pack(front, back - 1), std::memory_order_relaxed)) {
-                k = back - 1;
+            const std::uint64_t rest = from_front ? pack(front + 1, back) : pack(front, back - 1);
+            if (b.range.compare_exchange_weak(v, rest, std::memory_order_relaxed)) {
+                k = from_front ? front : back - 1;
                 return true;
             }
         }
