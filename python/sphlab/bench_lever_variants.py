@@ -136,6 +136,10 @@ VARIANTS: dict[str, Variant] = {
                                                 "through raw pointers copied per thread (commit 9ac639b): through ps_, "
                                                 "the compiler reloads each vector's data pointer after every store",
                                            commit="9ac639b"),
+    "shift_every_candidate": Variant("i", "a periodic scene's points all read their candidates' minimum-image "
+                                          "shifts (a byte and a table lookup per candidate), as before the per-point "
+                                          "flag that skips them where no candidate lies across a periodic face",
+                                     "-DSPHLAB_SHIFT_EVERY_CANDIDATE=1"),
     "tiles_one_by_one": Variant("i", "the engine before a colour's tiles went first to the thread that owns their "
                                      "points (commit 37cebf8): every tile handed out to whichever thread was free "
                                      "(schedule(dynamic, 1)), so both threads touched all the particles",
@@ -155,6 +159,11 @@ VARIANTS: dict[str, Variant] = {
                            "-DSPHLAB_TILE_EDGE_X=-1 -DSPHLAB_TILE_EDGE_SLOW=1"),
     "tile_rows_4": Variant("i", "half-pair tiles of whole rows of cells, 4 rows high (2 colours in 2-D)",
                            "-DSPHLAB_TILE_EDGE_X=-1 -DSPHLAB_TILE_EDGE_SLOW=4"),
+    "tile_rows_16": Variant("i", "half-pair tiles of whole rows of cells, 16 rows high (2 colours in 2-D): each "
+                                 "tile's points in storage order, its halo rows reused while in cache",
+                            "-DSPHLAB_TILE_EDGE_X=-1 -DSPHLAB_TILE_EDGE_SLOW=16"),
+    "tile_rows_8": Variant("i", "half-pair tiles of whole rows of cells, 8 rows high (2 colours in 2-D)",
+                           "-DSPHLAB_TILE_EDGE_X=-1 -DSPHLAB_TILE_EDGE_SLOW=8"),
     "tile_16x4": Variant("i", "half-pair tiles of 16 x 4 cells in 2-D (x by the slowest axis)",
                          "-DSPHLAB_TILE_EDGE_X=16 -DSPHLAB_TILE_EDGE_SLOW=4"),
     "tile_32x4": Variant("i", "half-pair tiles of 32 x 4 cells in 2-D", "-DSPHLAB_TILE_EDGE_X=32 -DSPHLAB_TILE_EDGE_SLOW=4"),

@@ -19,13 +19,19 @@
 
 #include "sphlab/neighbours/cell_list.hpp"
 
+#ifndef SPHLAB_SHIFT_EVERY_CANDIDATE
+#define SPHLAB_SHIFT_EVERY_CANDIDATE 0
+#endif
+
 namespace sphlab {
 
 template <int Dim>
 class CandidateList {
 public:
-    // Point k's candidates: j[0 .. count), with shift[c] (non-null where an axis is periodic) the
-    // code of the minimum-image shift to add to the point searched from (shift_vector).
+    // Point k's candidates: j[0 .. count), with shift[c] the code of the minimum-image shift to add
+    // to the point searched from (shift_vector); shift is null where no candidate of k lies across
+    // a periodic face (every point of a scene without periodic axes, and most of one with them),
+    // so that a search skips the shift for them.
     struct Candidates {
         const std::uint32_t* j;
         const std::uint8_t* shift;
@@ -37,7 +43,7 @@ public:
         const std::uint32_t f = first_[k];
         const bool last = ((k + 1) & chunk_mask()) == 0 || k + 1 == first_.size();  // of its chunk
         const std::uint32_t end = last ? static_cast<std::uint32_t>(c.j.size()) : first_[k + 1];
-        return {c.j.data() + f, periodic_ ? c.shift.data() + f : nullptr, end - f};
+        return {c.j.data() + f, periodic_ && wraps_[k] ? c.shift.data() + f : nullptr, end - f};
     }
     const Vec<Dim>& shift_vector(std::uint8_t code) const { return shifts_[code]; }
 
@@ -62,6 +68,7 @@ protected:
         const Real reach2 = std::isfinite(reach) ? reach * reach * (1.0 + 1e-9) : std::numeric_limits<Real>::infinity();
         const std::uint32_t n = static_cast<std::uint32_t>(points.size());
         first_.resize(n);
+        if (periodic_) wraps_.resize(n);
         chunk_shift_ = chunk_shift_for(n, omp_get_max_threads());
         const std::uint32_t chunk_points = 1u << chunk_shift_;
         const std::ptrdiff_t chunks = (static_cast<std::ptrdiff_t>(n) + chunk_points - 1) / chunk_points;
@@ -80,15 +87,20 @@ protected:
             const std::uint32_t end = std::min<std::uint32_t>(n, static_cast<std::uint32_t>(c + 1) * chunk_points);
             for (std::uint32_t k = static_cast<std::uint32_t>(c) * chunk_points; k < end; ++k) {
                 first_[k] = static_cast<std::uint32_t>(j.size());
+                bool wraps = every_candidate_shifted;
                 stencil(k, [&](const Vec<Dim>& x, std::uint32_t begin, std::uint32_t stop, const Vec<Dim>& shift) {
                     const Vec<Dim> xs = x + shift;
                     const std::uint8_t code = shift_code(shift);
                     for (std::uint32_t q = begin; q < stop; ++q) {
                         if (!((xs - points[q]).squaredNorm() < reach2) || !keep(k, q)) continue;
                         j.push_back(q);
-                        if (periodic_) codes.push_back(code);
+                        if (periodic_) {
+                            codes.push_back(code);
+                            wraps = wraps || code != no_shift_code;
+                        }
                     }
                 });
+                if (periodic_) wraps_[k] = wraps;
             }
             chunk.j = std::move(j);
             chunk.shift = std::move(codes);
@@ -110,6 +122,10 @@ private:
     static constexpr int max_chunk_shift = 11, min_chunk_shift = 8;  // 2048 and 256 points
     std::uint32_t chunk_mask() const { return (1u << chunk_shift_) - 1u; }
     static constexpr int shift_codes = Dim == 2 ? 9 : 27;  // 3 per axis: -extent, 0, +extent
+    static constexpr std::uint8_t no_shift_code = Dim == 2 ? 4 : 13;  // the digit 1 on every axis
+    // Benchmark variant SPHLAB_SHIFT_EVERY_CANDIDATE=1: every point of a periodic scene reads its
+    // candidates' shifts, as before the per-point flag.
+    static constexpr bool every_candidate_shifted = SPHLAB_SHIFT_EVERY_CANDIDATE != 0;
 
     struct Chunk {
         std::vector<std::uint32_t> j;
@@ -128,6 +144,7 @@ private:
     std::array<Vec<Dim>, shift_codes> shifts_{};
     std::vector<Chunk> chunks_;
     std::vector<std::uint32_t> first_;  // per point: where its candidates start in its chunk
+    std::vector<std::uint8_t> wraps_;   // per point (periodic scenes): whether a candidate is shifted
 };
 
 }  // namespace sphlab
