@@ -149,8 +149,30 @@ def test_scaling_quick_writes_complete_results(scaling_quick):
     tg = ds["scene"] == "taylor_green_2d"
     assert ((ds["fluid_particles"] == ds["particles"]) & (ds["particles"] == 400)).where(tg, True).all()
     np.testing.assert_allclose(ds["cost_ns_fluid"].where(tg, 1), ds["cost_ns"].where(tg, 1), rtol=1e-12)
+    # per interacting pair: the same wall time over the pairs at the initial positions (information)
+    assert (ds["pairs"] > ds["fluid_particles"]).all()
+    np.testing.assert_allclose(ds["cost_ns_pair"], ds["cost_ns"] * ds["particles"] / ds["pairs"], rtol=1e-12)
+    for series in ds["series"].values:
+        scene, threads = series.split("/t")
+        cost = ds["cost_ns_pair"].where((ds["scene"] == scene) & (ds["threads"] == int(threads)) & ~copies, drop=True)
+        assert float(ds["cost_pair_max_over_min"].sel(series=series)) == pytest.approx(float(cost.max() / cost.min()),
+                                                                                        rel=1e-12)
     for name in ("load_average_start", "cpu_model", "git_commit"):
         assert name in ds.attrs
+
+
+def test_interacting_pairs_leave_out_wall_pairs():
+    """The pairs the pass evaluates: a dam break's walls add pairs with the fluid only, and a
+    wall-free box counts every pair within 2h (its mean neighbours, self excluded, over 2)."""
+    from sphlab import bench, scenes
+    tank = bench.dambreak_scene(20, "verlet")
+    fluid_mean, all_mean = bench.mean_neighbours(tank)
+    n = sum(len(f.points) for f in tank.fluids) + sum(len(w.points) for w in tank.walls)
+    assert bench.interacting_pairs(tank) < (all_mean - 1.0) * n / 2  # the wall-wall pairs are left out
+    assert bench.interacting_pairs(tank) > (fluid_mean - 1.0) * len(tank.fluids[0].points) / 2
+    box = scenes.taylor_green(20)
+    _, box_mean = bench.mean_neighbours(box)
+    assert bench.interacting_pairs(box) == pytest.approx((box_mean - 1.0) * 400 / 2, rel=1e-12)
 
 
 def test_scaling_quick_controls_the_wait_policy(scaling_quick):

@@ -115,8 +115,9 @@ def default_steps(n: int, quick: bool) -> int:
     return 10 if quick else max(2 * CHUNK_STEPS, round(200 * (1e4 / n) ** 0.6))
 
 
-def mean_neighbours(scene: Scene) -> tuple[float, float]:
-    """Mean neighbours (self included) within 2h of the initial positions: over fluid, over all."""
+def _initial_pairs(scene: Scene) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """The pairs (i, j) within 2h of the initial positions, fluid particles first (index < nf),
+    with nf and the particle count."""
     pts = np.concatenate([f.points for f in scene.fluids] + [w.points for w in scene.walls]
                          + [b.points for b in scene.bodies])
     nf = sum(len(f.points) for f in scene.fluids)
@@ -124,8 +125,21 @@ def mean_neighbours(scene: Scene) -> tuple[float, float]:
     i, j = fn(np.ascontiguousarray(pts, float), np.asarray(scene.domain.lower, float),
               np.asarray(scene.domain.upper, float), list(scene.domain.periodic or (False,) * scene.dimension),
               2.0 * scene.smoothing_length)
+    return np.asarray(i), np.asarray(j), nf, len(pts)
+
+
+def mean_neighbours(scene: Scene) -> tuple[float, float]:
+    """Mean neighbours (self included) within 2h of the initial positions: over fluid, over all."""
+    i, j, nf, n = _initial_pairs(scene)
     fluid = (np.count_nonzero(i < nf) + np.count_nonzero(j < nf)) / nf + 1.0
-    return float(fluid), float(2.0 * len(i) / len(pts) + 1.0)
+    return float(fluid), float(2.0 * len(i) / n + 1.0)
+
+
+def interacting_pairs(scene: Scene) -> int:
+    """The pairs the half-pair pass evaluates at the initial positions: those within 2h with at
+    least one fluid end (two walls or bodies never interact)."""
+    i, j, nf, _ = _initial_pairs(scene)
+    return int(np.count_nonzero((i < nf) | (j < nf)))
 
 
 def _side_by_side(variants: dict[str, tuple[Scene, int, int]], steps: int, quick: bool, repeats: int,
@@ -219,6 +233,8 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "mean_neighbours_all": ("1", "mean neighbours within 2h over all particles at t = 0, self included"),
     "cost_ns": ("ns", "wall time per particle-step"),
     "cost_ns_fluid": ("ns", "wall time per fluid particle-step (the same time over the fluid particles only)"),
+    "pairs": ("1", "pairs within 2h of the initial positions with a fluid end (those the pair pass evaluates)"),
+    "cost_ns_pair": ("ns", "wall time per interacting pair and step (the pairs at the initial positions)"),
     "peak_rss_per_particle": ("B", "process peak RSS (ru_maxrss, whole run so far) / particles"),
     "rss_increase_per_particle": ("B", "RSS growth from building the simulation and warming up / particles"),
     "speedup": ("1", "particle-steps/s over the 1-thread run's (group concurrent: of that many 1-thread copies "

@@ -94,14 +94,15 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d
     for name, sizes in (("dambreak_2d", sizes_2d), ("taylor_green_2d", sizes_tg), ("still_water_3d", sizes_3d)):
         if not sizes:
             continue
-        variants, steps = {}, {}
+        variants, steps, pairs = {}, {}, {}
         for target in sizes:
             scene = scene_for(name, target)
+            n_pairs = bench.interacting_pairs(scene)
             runs = [(f"{name}/N{target:.0e}/t{t}", t, 1) for t in threads]
             if ceiling and most > 1:
                 runs.append((f"{name}/N{target:.0e}/copies{most}", 1, most))
             for key, t, copies in runs:
-                variants[key] = (scene, t, copies)
+                variants[key], pairs[key] = (scene, t, copies), n_pairs
                 # at least ROUNDS chunks for the largest size: its steps are long, the drift seconds
                 steps[key] = max(repeats * bench.default_steps(int(target), quick), 0 if quick else ROUNDS * bench.CHUNK_STEPS)
         idle = wait_idle(max(threads) - 0.3, wait)
@@ -112,7 +113,8 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d
             print(f"  {name}: N={rec['particles']} {what} {rec['cost_ns']:.0f} ns/part-step, "
                   f"{rec['cost_ns_fluid']:.0f} per fluid particle-step (load {rec['load_1min']:.2f}, {idle:.2f} CPUs "
                   f"idle before)", flush=True)
-            records.append({**rec, "scene": name, "idle_cpus": idle, "copies": copies})
+            records.append({**rec, "scene": name, "idle_cpus": idle, "copies": copies, "pairs": pairs[key],
+                            "cost_ns_pair": rec["cost_ns"] * rec["particles"] / pairs[key]})
     return records
 
 
@@ -308,7 +310,7 @@ def policy_rounds(rounds: int, out: Path, steps: int = 200, chunk_steps: int = 2
 
 
 SCALING_VARS = ("particles", "fluid_particles", "threads", "steps", "wall_time", "particle_steps_per_s", "cost_ns",
-                "cost_ns_fluid", "load_1min")
+                "cost_ns_fluid", "pairs", "cost_ns_pair", "load_1min")
 IDLE = ("1", "idle CPUs over 0.25 s just before the run (/proc/stat)")
 SPEED_UP_VARS = {"speed_up": "throughput over the 1-thread run of the same size, side by side",
                  "ceiling": "throughput of as many 1-thread copies at once as threads, over one 1-thread run: "
@@ -333,7 +335,7 @@ POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OM
 
 def to_dataset(records: list[dict[str, Any]], speed_ups: list[dict[str, Any]], policies: list[dict[str, Any]],
                lin: dict[str, float], lin_fluid: dict[str, float], make_up: dict[str, float],
-               attrs: dict[str, Any]) -> xr.Dataset:
+               attrs: dict[str, Any], lin_pair: dict[str, float] | None = None) -> xr.Dataset:
     """Scaling rows on ``case`` (the ceiling's copies too, ``copies`` > 1), with the multi-thread
     rows' speed-up, ceiling and fraction of it (:func:`thread_speed_ups`; NaN on other rows), policy
     rows on ``policy``, the O(N) ratios (per particle-step and per fluid particle-step, and the
@@ -366,6 +368,10 @@ def to_dataset(records: list[dict[str, Any]], speed_ups: list[dict[str, Any]], p
     ds["fluid_share_max_over_min"] = ("series", np.array([make_up[k] for k in lin]), {
         "units": "1", "long_name": "max/min fluid share of the particles over N: the max/min ns per particle-step of "
                                    "an engine with a flat cost per fluid particle-step and free idle walls"})
+    lin_pair = lin_pair if lin_pair is not None else linearity(threaded(records), "cost_ns_pair")
+    ds["cost_pair_max_over_min"] = ("series", np.array([lin_pair[k] for k in lin]), {
+        "units": "1", "long_name": "max/min ns per interacting pair and step over N (information: the pairs per "
+                                   "particle move with the scene's make-up and the lattice's rounding at 2h)"})
     ds.attrs.update(attrs)
     return ds
 
@@ -455,6 +461,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     records = scaling_cases(sizes_2d, sizes_tg, sizes_3d, threads, args.quick, repeats, wait, not args.no_ceiling)
     single, ups = threaded(records), thread_speed_ups(records)
     lin, lin_fluid, make_up = linearity(single), linearity(single, "cost_ns_fluid"), make_up_ratio(single)
+    lin_pair = linearity(single, "cost_ns_pair")
     policies = shared_machine(shared_size, bench.default_steps(int(shared_size), args.quick), 2, repeats, wait)
     end_load = os.getloadavg()
     options = {"sizes_2d": sizes_2d, "sizes_tg": sizes_tg, "sizes_3d": sizes_3d, "threads": threads, "quick": args.quick,
@@ -463,19 +470,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         **bench.machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
         "integrator": "verlet", "benchmark": "sphlab cost per particle-step against N, threads and wait policy"})
     args.out.mkdir(parents=True, exist_ok=True)
-    write_dataset(to_dataset(records, ups, policies, lin, lin_fluid, make_up, attrs), args.out / "bench_scaling.nc")
+    write_dataset(to_dataset(records, ups, policies, lin, lin_fluid, make_up, attrs, lin_pair),
+                  args.out / "bench_scaling.nc")
     plot(records, policies, args.out / "bench_scaling.png")
-    print("\n| scene | N | fluid | threads | steps | ns/part-step | ns/fluid part-step | Mpart-steps/s | load | "
-          "idle CPUs before |\n|---|---|---|---|---|---|---|---|---|---|")
+    print("\n| scene | N | fluid | threads | steps | ns/part-step | ns/fluid part-step | pairs/particle | ns/pair-step | "
+          "Mpart-steps/s | load | idle CPUs before |\n|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in single:
         print(f"| {r['scene']} | {r['particles']} | {r['fluid_particles']} | {r['threads']} | {r['steps']} | "
-              f"{r['cost_ns']:.0f} | {r['cost_ns_fluid']:.0f} | "
+              f"{r['cost_ns']:.0f} | {r['cost_ns_fluid']:.0f} | {r['pairs'] / r['particles']:.2f} | "
+              f"{r['cost_ns_pair']:.1f} | "
               f"{r['particle_steps_per_s'] / 1e6:.2f} | {r['load_1min']:.2f} | {r['idle_cpus']:.2f} |")
     print("\nO(N) check, max/min over N: ns per particle-step (and that of the scene's make-up alone: a flat cost per"
           " fluid particle-step and free idle walls) | ns per fluid particle-step, within 25 % passes (the verdict):")
     for series, ratio in lin.items():
         verdict = "PASS" if lin_fluid[series] <= 1 + O_N_TOLERANCE else "FAIL"
-        print(f"  {series}: {ratio:.3f} (make-up {make_up[series]:.3f}) | {lin_fluid[series]:.3f} {verdict}")
+        print(f"  {series}: {ratio:.3f} (make-up {make_up[series]:.3f}) | {lin_fluid[series]:.3f} {verdict} "
+              f"(per interacting pair: {lin_pair[series]:.3f})")
     if ups:
         print("\nSpeed-up over 1 thread per size, the machine's ceiling (1-thread copies at once) and the fraction of it:")
         for scene in dict.fromkeys(u["scene"] for u in ups):
