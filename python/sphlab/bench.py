@@ -233,8 +233,6 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "mean_neighbours_all": ("1", "mean neighbours within 2h over all particles at t = 0, self included"),
     "cost_ns": ("ns", "wall time per particle-step"),
     "cost_ns_fluid": ("ns", "wall time per fluid particle-step (the same time over the fluid particles only)"),
-    "pairs": ("1", "pairs within 2h of the initial positions with a fluid end (those the pair pass evaluates)"),
-    "cost_ns_pair": ("ns", "wall time per interacting pair and step (the pairs at the initial positions)"),
     "peak_rss_per_particle": ("B", "process peak RSS (ru_maxrss, whole run so far) / particles"),
     "rss_increase_per_particle": ("B", "RSS growth from building the simulation and warming up / particles"),
     "speedup": ("1", "particle-steps/s over the 1-thread run's (group concurrent: of that many 1-thread copies "

@@ -310,7 +310,9 @@ def policy_rounds(rounds: int, out: Path, steps: int = 200, chunk_steps: int = 2
 
 
 SCALING_VARS = ("particles", "fluid_particles", "threads", "steps", "wall_time", "particle_steps_per_s", "cost_ns",
-                "cost_ns_fluid", "pairs", "cost_ns_pair", "load_1min")
+                "cost_ns_fluid", "load_1min")
+PAIR_VARS = {"pairs": ("1", "pairs within 2h of the initial positions with a fluid end (those the pair pass evaluates)"),
+             "cost_ns_pair": ("ns", "wall time per interacting pair and step (the pairs at the initial positions)")}
 IDLE = ("1", "idle CPUs over 0.25 s just before the run (/proc/stat)")
 SPEED_UP_VARS = {"speed_up": "throughput over the 1-thread run of the same size, side by side",
                  "ceiling": "throughput of as many 1-thread copies at once as threads, over one 1-thread run: "
@@ -348,6 +350,8 @@ def to_dataset(records: list[dict[str, Any]], speed_ups: list[dict[str, Any]], p
                             "policy": [p["policy"] for p in policies], "series": list(lin)})
     for key in SCALING_VARS:
         units, long_name = bench.VARIABLES[key]
+        ds[key] = ("case", np.array([r[key] for r in records]), {"units": units, "long_name": long_name})
+    for key, (units, long_name) in PAIR_VARS.items():
         ds[key] = ("case", np.array([r[key] for r in records]), {"units": units, "long_name": long_name})
     ds["scene"] = ("case", np.array([r["scene"] for r in records], dtype=object))
     ds["idle_cpus"] = ("case", np.array([r["idle_cpus"] for r in records]), {"units": IDLE[0], "long_name": IDLE[1]})
