@@ -337,10 +337,10 @@ POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OM
 
 def to_dataset(records: list[dict[str, Any]], speed_ups: list[dict[str, Any]], policies: list[dict[str, Any]],
                lin: dict[str, float], lin_fluid: dict[str, float], make_up: dict[str, float],
-               attrs: dict[str, Any], lin_pair: dict[str, float] | None = None) -> xr.Dataset:
+               lin_pair: dict[str, float], attrs: dict[str, Any]) -> xr.Dataset:
     """Scaling rows on ``case`` (the ceiling's copies too, ``copies`` > 1), with the multi-thread
     rows' speed-up, ceiling and fraction of it (:func:`thread_speed_ups`; NaN on other rows), policy
-    rows on ``policy``, the O(N) ratios (per particle-step and per fluid particle-step, and the
+    rows on ``policy``, the O(N) ratios (per particle-step, per fluid particle-step and per interacting pair, and the
     scenes' make-up ratio) on ``series``."""
     def label(r: dict[str, Any]) -> str:
         copies = r.get("copies", 1)
@@ -372,7 +372,6 @@ def to_dataset(records: list[dict[str, Any]], speed_ups: list[dict[str, Any]], p
     ds["fluid_share_max_over_min"] = ("series", np.array([make_up[k] for k in lin]), {
         "units": "1", "long_name": "max/min fluid share of the particles over N: the max/min ns per particle-step of "
                                    "an engine with a flat cost per fluid particle-step and free idle walls"})
-    lin_pair = lin_pair if lin_pair is not None else linearity(threaded(records), "cost_ns_pair")
     ds["cost_pair_max_over_min"] = ("series", np.array([lin_pair[k] for k in lin]), {
         "units": "1", "long_name": "max/min ns per interacting pair and step over N (information: the pairs per "
                                    "particle move with the scene's make-up and the lattice's rounding at 2h)"})
@@ -474,7 +473,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         **bench.machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
         "integrator": "verlet", "benchmark": "sphlab cost per particle-step against N, threads and wait policy"})
     args.out.mkdir(parents=True, exist_ok=True)
-    write_dataset(to_dataset(records, ups, policies, lin, lin_fluid, make_up, attrs, lin_pair),
+    write_dataset(to_dataset(records, ups, policies, lin, lin_fluid, make_up, lin_pair, attrs),
                   args.out / "bench_scaling.nc")
     plot(records, policies, args.out / "bench_scaling.png")
     print("\n| scene | N | fluid | threads | steps | ns/part-step | ns/fluid part-step | pairs/particle | ns/pair-step | "

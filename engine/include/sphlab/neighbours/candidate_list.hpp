@@ -91,12 +91,13 @@ protected:
                 stencil(k, [&](const Vec<Dim>& x, std::uint32_t begin, std::uint32_t stop, const Vec<Dim>& shift) {
                     const Vec<Dim> xs = x + shift;
                     const std::uint8_t code = shift_code(shift);
+                    const bool shifted = code != no_shift_code;
                     for (std::uint32_t q = begin; q < stop; ++q) {
                         if (!((xs - points[q]).squaredNorm() < reach2) || !keep(k, q)) continue;
                         j.push_back(q);
                         if (periodic_) {
                             codes.push_back(code);
-                            wraps = wraps || code != no_shift_code;
+                            wraps = wraps || shifted;
                         }
                     }
                 });
@@ -122,7 +123,7 @@ private:
     static constexpr int max_chunk_shift = 11, min_chunk_shift = 8;  // 2048 and 256 points
     std::uint32_t chunk_mask() const { return (1u << chunk_shift_) - 1u; }
     static constexpr int shift_codes = Dim == 2 ? 9 : 27;  // 3 per axis: -extent, 0, +extent
-    static constexpr std::uint8_t no_shift_code = Dim == 2 ? 4 : 13;  // the digit 1 on every axis
+    static constexpr std::uint8_t no_shift_code = (shift_codes - 1) / 2;  // the middle code: digit 1 on every axis
     // Benchmark variant SPHLAB_SHIFT_EVERY_CANDIDATE=1: every point of a periodic scene reads its
     // candidates' shifts, as before the per-point flag.
     static constexpr bool every_candidate_shifted = SPHLAB_SHIFT_EVERY_CANDIDATE != 0;
