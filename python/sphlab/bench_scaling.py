@@ -1,7 +1,7 @@
 """Engine scaling benchmark: ``python -m sphlab.bench_scaling --out DIR [--quick]``.
 
 Cost per particle-step against N (2-D dam break 1e4 ... 1e6, the periodic 2-D Taylor-Green
-vortex 1e4 ... 1e6, 3-D still water 2e4 ... 2e5) and against threads (1, 2), with the O(N)
+vortex 1e4 ... 1e6, 3-D still water 1e4 ... 1e6) and against threads (1, 2), with the O(N)
 check (max/min cost per particle-step within 25 % per series; the sizes and thread counts of a
 series timed side by side). The cost is given per particle-step (every particle counted) and
 per fluid particle-step: the tanks' wall share falls with N (26 % of the dam break's particles
@@ -43,7 +43,7 @@ from sphlab.provenance import provenance_attrs
 
 SIZES_2D = (1e4, 3e4, 1e5, 3e5, 1e6)
 SIZES_TG = SIZES_2D  # Taylor-Green: the dam break's sizes
-SIZES_3D = (2e4, 1e5, 2e5)
+SIZES_3D = SIZES_2D  # 3-D still water: the issue's 1e4 ... 1e6 too (2e4 ... 2e5 until 2026-12-25)
 O_N_TOLERANCE = 0.25
 ROUNDS = 8  # turns of the side-by-side timing of a series (the largest size advances 8 steps per turn)
 
@@ -426,7 +426,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--sizes-2d", default=None, help="2-D dam-break sizes (default 1e4,3e4,1e5,3e5,1e6; 'none' skips "
                                                         "the series, as for the others)")
     ap.add_argument("--sizes-tg", default=None, help="periodic Taylor-Green sizes (default 1e4,3e4,1e5,3e5,1e6)")
-    ap.add_argument("--sizes-3d", default=None, help="3-D still-water sizes (default 2e4,1e5,2e5)")
+    ap.add_argument("--sizes-3d", default=None, help="3-D still-water sizes (default 1e4,3e4,1e5,3e5,1e6)")
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--no-ceiling", action="store_true",
                     help="skip the ceiling runs (per size, as many 1-thread copies at once as the most threads)")
