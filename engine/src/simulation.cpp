@@ -111,6 +111,8 @@ Simulation<Dim>::Simulation(const SimConfig<Dim>& config, ParticleSet<Dim> parti
     ps_.with_reference_position = any_moving_;
     if (any_moving_) ps_.reference_position = ps_.position;
     ps_.with_verlet_memory = c.integrator == IntegratorType::verlet;
+    viscous_coefficient_ = viscous_time_step_coefficient(c.integrator == IntegratorType::verlet,
+                                                         c.verlet_correction_interval);
     ps_.with_sps = c.viscosity == ViscosityType::laminar_sps;
     ps_.with_shifting = c.shifting;
     ps_.resize(n);
@@ -309,7 +311,8 @@ void Simulation<Dim>::advance(Real t_end, Real stop_at) {
         if (sort_due()) sort_particles();
         extrapolate_buffers();
         interact();
-        limit_ = compute_time_step(ps_, params_.h, params_.sound_speed, config_.courant, params_.nu);
+        limit_ = compute_time_step(ps_, params_.h, params_.sound_speed, config_.courant, params_.nu,
+                                   viscous_coefficient_);
         Real dt = std::min(limit_.dt, config_.dt_max);
         if (!std::isfinite(dt)) {
             const auto k = largest_acceleration(ps_);

@@ -178,6 +178,7 @@ private:
     std::int64_t step_ = 0;
     std::int64_t verlet_counter_ = 0;
     TimeStepLimit limit_;
+    Real viscous_coefficient_ = 0.125;  // of the laminar viscosity's dt limit, per integrator (time_step.hpp)
     std::vector<PointProbeGroup<Dim>> point_probes_;
     std::vector<ElevationProbeGroup<Dim>> elevation_probes_;
     std::vector<LayerForceGroup<Dim>> layer_forces_;
