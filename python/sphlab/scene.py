@@ -265,6 +265,9 @@ class Physics:
     integrator: Literal["symplectic", "verlet"] = "symplectic"
     # Euler step every N Verlet steps. DualSPHysics uses 40, but with density diffusion the leapfrog
     # density update is unstable at 40 (a still tank blew up at t = 0.1 s, CFL 0.2); 10 stays stable.
+    # The leapfrog amplifies decaying (diffusive) modes between the Euler steps, so with laminar
+    # viscosity Verlet's time step is at most 0.0224 h^2/nu at N = 10 (0.0085 at 40), against the
+    # symplectic scheme's 0.125 h^2/nu (engine/include/sphlab/solver/time_step.hpp).
     verlet_correction_interval: int = 10
     courant: float = 0.2
     # Neighbour-search cells of 2h (1 + skin); the particles are sorted by cell again only once one
