@@ -157,8 +157,26 @@ def test_scaling_quick_writes_complete_results(scaling_quick):
         cost = ds["cost_ns_pair"].where((ds["scene"] == scene) & (ds["threads"] == int(threads)) & ~copies, drop=True)
         assert float(ds["cost_pair_max_over_min"].sel(series=series)) == pytest.approx(float(cost.max() / cost.min()),
                                                                                         rel=1e-12)
+    # every timed run stayed sane: its fastest particle below the instability flag, and moving
+    assert ((ds["max_speed_ratio"] > 0) & (ds["max_speed_ratio"] < bench_scaling.UNSTABLE_SPEED_RATIO)).all()
     for name in ("load_average_start", "cpu_model", "git_commit"):
         assert name in ds.attrs
+
+
+def test_unstable_runs_are_flagged():
+    """A timed run that ends with a particle beyond UNSTABLE_SPEED_RATIO x U (or a NaN speed) is
+    flagged, so that the benchmark never reports the timing of a blow-up as the scene's."""
+    rows = [{"max_speed_ratio": r} for r in (0.9, bench_scaling.UNSTABLE_SPEED_RATIO, 3.5, float("nan"))]
+    assert bench_scaling.unstable(rows) == rows[2:]
+
+
+def test_record_measures_the_fastest_particle():
+    from sphlab import scenes
+    from sphlab.bench_timing import reference_speed, time_case
+    scene = scenes.taylor_green(16, end_time=0.01)
+    rec = time_case(scene, 1, 3, 1)
+    assert reference_speed(scene.physics) == 1.0
+    assert 0.9 < rec["max_speed"] <= 1.0 and rec["reference_speed"] == 1.0  # U = 1, decaying
 
 
 def test_interacting_pairs_leave_out_wall_pairs():

@@ -45,6 +45,9 @@ SIZES_2D = (1e4, 3e4, 1e5, 3e5, 1e6)
 SIZES_TG = SIZES_2D  # Taylor-Green: the dam break's sizes
 SIZES_3D = SIZES_2D  # 3-D still water: the issue's 1e4 ... 1e6 too (2e4 ... 2e5 until 2026-12-25)
 O_N_TOLERANCE = 0.25
+# A timed run whose fastest particle ends above this many times the scene's reference velocity
+# went unstable (a Verlet Taylor-Green run reached 4-8 U while its densities stayed within 1.5 %).
+UNSTABLE_SPEED_RATIO = 3.0
 ROUNDS = 8  # turns of the side-by-side timing of a series (the largest size advances 8 steps per turn)
 
 
@@ -114,8 +117,15 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d
                   f"{rec['cost_ns_fluid']:.0f} per fluid particle-step (load {rec['load_1min']:.2f}, {idle:.2f} CPUs "
                   f"idle before)", flush=True)
             records.append({**rec, "scene": name, "idle_cpus": idle, "copies": copies, "pairs": pairs[key],
-                            "cost_ns_pair": rec["cost_ns"] * rec["particles"] / pairs[key]})
+                            "cost_ns_pair": rec["cost_ns"] * rec["particles"] / pairs[key],
+                            "max_speed_ratio": rec["max_speed"] / rec["reference_speed"]})
     return records
+
+
+def unstable(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The records whose run ended with a particle faster than UNSTABLE_SPEED_RATIO times the
+    scene's reference velocity."""
+    return [r for r in records if not r["max_speed_ratio"] <= UNSTABLE_SPEED_RATIO]
 
 
 def thread_speed_ups(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -312,7 +322,10 @@ def policy_rounds(rounds: int, out: Path, steps: int = 200, chunk_steps: int = 2
 SCALING_VARS = ("particles", "fluid_particles", "threads", "steps", "wall_time", "particle_steps_per_s", "cost_ns",
                 "cost_ns_fluid", "load_1min")
 PAIR_VARS = {"pairs": ("1", "pairs within 2h of the initial positions with a fluid end (those the pair pass evaluates)"),
-             "cost_ns_pair": ("ns", "wall time per interacting pair and step (the pairs at the initial positions)")}
+             "cost_ns_pair": ("ns", "wall time per interacting pair and step (the pairs at the initial positions)"),
+             "max_speed_ratio": ("1", "largest particle speed at the end of the timed steps over the scene's reference "
+                                      f"velocity (above {UNSTABLE_SPEED_RATIO:g}: the run went unstable, and its timing "
+                                      "is not that of the scene)")}
 IDLE = ("1", "idle CPUs over 0.25 s just before the run (/proc/stat)")
 SPEED_UP_VARS = {"speed_up": "throughput over the 1-thread run of the same size, side by side",
                  "ceiling": "throughput of as many 1-thread copies at once as threads, over one 1-thread run: "
@@ -483,6 +496,10 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"{r['cost_ns']:.0f} | {r['cost_ns_fluid']:.0f} | {r['pairs'] / r['particles']:.2f} | "
               f"{r['cost_ns_pair']:.1f} | "
               f"{r['particle_steps_per_s'] / 1e6:.2f} | {r['load_1min']:.2f} | {r['idle_cpus']:.2f} |")
+    for r in unstable(records):
+        print(f"WARNING: {r['scene']} N={r['particles']} threads={r['threads']} copies={r['copies']} ended with a "
+              f"particle at {r['max_speed_ratio']:.1f}x the reference velocity: the run went unstable, and its "
+              "timing is not that of the scene")
     print("\nO(N) check, max/min over N: ns per particle-step (and that of the scene's make-up alone: a flat cost per"
           " fluid particle-step and free idle walls) | ns per fluid particle-step, within 25 % passes (the verdict):")
     for series, ratio in lin.items():
