@@ -6,6 +6,7 @@ is not a timed test.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import warnings
@@ -172,10 +173,11 @@ def test_unstable_runs_are_flagged():
 
 def test_record_measures_the_fastest_particle():
     from sphlab import scenes
-    from sphlab.bench_timing import reference_speed, time_case
+    from sphlab.bench_timing import time_case
     scene = scenes.taylor_green(16, end_time=0.01)
     rec = time_case(scene, 1, 3, 1)
-    assert reference_speed(scene.physics) == 1.0
+    assert scene.physics.reference_velocity_value == 1.0
+    assert dataclasses.replace(scene.physics, sound_speed=25.0).reference_velocity_value == 2.5  # c_s / 10
     assert 0.9 < rec["max_speed"] <= 1.0 and rec["reference_speed"] == 1.0  # U = 1, decaying
 
 

@@ -3,9 +3,10 @@
 Morris et al. (1997) give C = 0.125. For a scheme as stable for a decaying mode du/dt = -lambda u
 as forward Euler (lambda dt <= 2), as the symplectic one is, that covers lambda up to 16 nu / h^2.
 The Verlet scheme's leapfrog amplifies such a mode between its Euler steps: with one every 10
-steps it is stable only for lambda dt < 0.358, so its C is 0.125 * 0.358 / 2 for the same lambda. At C = 0.125 the Verlet Taylor-Green vortex at nx = 1000 blew up within 70 steps, and
-the viscous-dominated vortex below (nx = 32, Re = 2) before t = 0.04 (its maximum velocity 47
-times the exact one; docs/performance.md, "Session 28").
+steps it is stable only for lambda dt < 0.358, so its C is 0.125 * 0.358 / 2 for the same lambda.
+At C = 0.125 the Verlet Taylor-Green vortex at nx = 1000 blew up within 70 steps, and the
+viscous-dominated vortex below (nx = 32, Re = 2) before t = 0.04 (its maximum velocity 47 times
+the exact one; docs/performance.md, "Session 28").
 """
 
 import dataclasses

@@ -14,7 +14,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from sphlab.engine import build_simulation  # sets GOMP_SPINCOUNT before the engine loads
-from sphlab.scene import Physics, Scene, SoundSpeed
+from sphlab.scene import Scene
 
 PHASES = ("sort", "interaction", "integration", "probes", "open_boundaries")
 
@@ -23,13 +23,6 @@ def rss_bytes() -> int:
     """Current resident set size of this process."""
     with open("/proc/self/statm") as fh:
         return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
-
-
-def reference_speed(physics: Physics) -> float:
-    """The scene's reference velocity U (c_s = coefficient x U, Sec. 2.2.2); c_s / 10 where the
-    sound speed is given as a number."""
-    ss = physics.sound_speed
-    return ss.reference_velocity if isinstance(ss, SoundSpeed) else float(ss) / 10.0
 
 
 def reduced_thread_steps(sim: Any) -> int:
@@ -114,10 +107,10 @@ class TimedVariant:
 
     def record(self) -> dict[str, Any]:
         """The timed steps so far as a benchmark record; frees the simulations."""
-        sim, after = self.sims[0], self.sims[0].timings()
-        n, done, wall, copies = len(sim.fields()["position"]), sim.step - self.first_step, self.wall, self.copies
+        sim, after, fields = self.sims[0], self.sims[0].timings(), self.sims[0].fields()
+        n, done, wall, copies = len(fields["position"]), sim.step - self.first_step, self.wall, self.copies
         # Whether the timed run stayed sane: a run going unstable can stay finite for many steps.
-        speed = float(np.sqrt((np.asarray(sim.fields()["velocity"]) ** 2).sum(axis=1).max())) if n else 0.0
+        speed = float(np.sqrt((np.asarray(fields["velocity"]) ** 2).sum(axis=1).max())) if n else 0.0
         # adapt_threads runs: timed steps below the full count
         reduced = reduced_thread_steps(sim) - self.reduced_before
         cores = self.threads * copies
@@ -131,7 +124,7 @@ class TimedVariant:
                 "peak_rss_per_particle": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0 / n,
                 "rss_increase_per_particle": self.rss / n, "integrator": self.scene.physics.integrator,
                 "load_1min": self.load, "cpu_share": self.cpu / (wall * cores), "reduced_thread_steps": reduced,
-                "max_speed": speed, "reference_speed": reference_speed(self.scene.physics)}
+                "max_speed": speed, "reference_speed": self.scene.physics.reference_velocity_value}
 
 
 def time_case(scene: Scene, threads: int, steps: int, warmup: int, copies: int = 1) -> dict[str, Any]:

@@ -289,6 +289,13 @@ class Physics:
     def sound_speed_value(self) -> float:
         return self.sound_speed.value if isinstance(self.sound_speed, SoundSpeed) else float(self.sound_speed)
 
+    @property
+    def reference_velocity_value(self) -> float:
+        """The flow's reference velocity U (c_s = coefficient x U, Sec. 2.2.2); c_s / 10 where the
+        sound speed is given as a number."""
+        ss = self.sound_speed
+        return ss.reference_velocity if isinstance(ss, SoundSpeed) else float(ss) / 10.0
+
 
 # ---------------------------------------------------------------------------------------------
 # Probes and output
