@@ -150,14 +150,24 @@ def test_scaling_quick_writes_complete_results(scaling_quick):
     tg = ds["scene"] == "taylor_green_2d"
     assert ((ds["fluid_particles"] == ds["particles"]) & (ds["particles"] == 400)).where(tg, True).all()
     np.testing.assert_allclose(ds["cost_ns_fluid"].where(tg, 1), ds["cost_ns"].where(tg, 1), rtol=1e-12)
-    # per interacting pair: the same wall time over the pairs at the initial positions (information)
+    # per interacting pair: the median turn's wall time over the pairs of the timed steps (information)
     assert (ds["pairs"] > ds["fluid_particles"]).all()
-    np.testing.assert_allclose(ds["cost_ns_pair"], ds["cost_ns"] * ds["particles"] / ds["pairs"], rtol=1e-12)
+    np.testing.assert_allclose(ds["pairs"], 0.5 * (ds["pairs_start"] + ds["pairs_end"]), rtol=1e-12)
+    np.testing.assert_allclose(ds["cost_ns_pair"], ds["cost_ns_fluid_median"] * ds["fluid_particles"] / ds["pairs"],
+                               rtol=1e-12)
     for series in ds["series"].values:
         scene, threads = series.split("/t")
         cost = ds["cost_ns_pair"].where((ds["scene"] == scene) & (ds["threads"] == int(threads)) & ~copies, drop=True)
         assert float(ds["cost_pair_max_over_min"].sel(series=series)) == pytest.approx(float(cost.max() / cost.min()),
                                                                                         rel=1e-12)
+    # the verdict's cost: the median of each size's timed turns, whose walls add up to its wall time
+    assert (ds["turns"] >= 1).all() and (ds["turn_spread"] >= 0).all() and (ds["cost_ns_fluid_median"] > 0).all()
+    for series in ds["series"].values:
+        scene, threads = series.split("/t")
+        cost = ds["cost_ns_fluid_median"].where((ds["scene"] == scene) & (ds["threads"] == int(threads)) & ~copies,
+                                                drop=True)
+        assert float(ds["cost_fluid_median_max_over_min"].sel(series=series)) == pytest.approx(
+            float(cost.max() / cost.min()), rel=1e-12)
     # every timed run stayed sane: its fastest particle below the instability flag, and moving
     assert ((ds["max_speed_ratio"] > 0) & (ds["max_speed_ratio"] < bench_scaling.UNSTABLE_SPEED_RATIO)).all()
     for name in ("load_average_start", "cpu_model", "git_commit"):
@@ -169,6 +179,43 @@ def test_unstable_runs_are_flagged():
     flagged, so that the benchmark never reports the timing of a blow-up as the scene's."""
     rows = [{"max_speed_ratio": r} for r in (0.9, bench_scaling.UNSTABLE_SPEED_RATIO, 3.5, float("nan"))]
     assert bench_scaling.unstable(rows) == rows[2:]
+
+
+def test_median_of_turns_ignores_a_slow_turn():
+    """One turn that another process slowed 2x moves the mean cost of a size by 1/8 of that, and
+    not the median of its turns, the O(N) verdict's cost; the spread shows the turns' scatter."""
+    rec = {"fluid_particles": 1000, "turn_wall_times": [1e-3] * 7 + [2e-3], "turn_steps": [10] * 8}
+    stats = bench_scaling.turn_statistics(rec, 1)
+    assert stats["cost_ns_fluid_median"] == pytest.approx(100.0) and stats["turns"] == 8
+    assert stats["turn_spread"] == pytest.approx(0.0)
+    np.testing.assert_allclose(bench_scaling.turn_costs(rec, 2), [50.0] * 7 + [100.0])  # 2 copies: twice the work
+    mean = 1e9 * sum(rec["turn_wall_times"]) / (1000 * sum(rec["turn_steps"]))
+    assert mean == pytest.approx(112.5)
+    uneven = {**rec, "turn_wall_times": [1e-3, 3e-3, 2e-3, 2e-3], "turn_steps": [10, 10, 20, 10]}
+    assert bench_scaling.turn_statistics(uneven, 1)["cost_ns_fluid_median"] == pytest.approx(150.0)  # 100 300 100 200
+
+
+def test_timed_turns_add_up_to_the_record():
+    """Each timed ``advance`` of a variant is a turn: their walls and steps add up to the record's."""
+    from sphlab import scenes
+    from sphlab.bench_timing import TimedVariant, pool_records
+    timed = TimedVariant(scenes.taylor_green(12, end_time=1.0), 1, 1, 1)
+    for k in (3, 2, 4):
+        timed.advance(k)
+    rec = timed.record()
+    assert rec["turn_steps"] == [3, 2, 4] and rec["steps"] == 9
+    assert sum(rec["turn_wall_times"]) == pytest.approx(rec["wall_time"], rel=1e-12)
+    # replicas of a run pooled: sums of steps and walls, the turns of both, the costs over the sums
+    other = TimedVariant(scenes.taylor_green(12, end_time=1.0), 1, 1, 1)
+    other.advance(5)
+    second = other.record()
+    pooled = pool_records([rec, second])
+    assert pooled["steps"] == 14 and pooled["turn_steps"] == [3, 2, 4, 5]
+    assert pooled["wall_time"] == pytest.approx(rec["wall_time"] + second["wall_time"], rel=1e-12)
+    assert pooled["cost_ns"] == pytest.approx(1e9 * pooled["wall_time"] / (144 * 14), rel=1e-12)
+    assert pool_records([rec]) == rec
+    with pytest.raises(ValueError, match="one scene size"):
+        pool_records([rec, {**second, "particles": 100}])
 
 
 def test_record_measures_the_fastest_particle():
@@ -193,6 +240,28 @@ def test_interacting_pairs_leave_out_wall_pairs():
     box = scenes.taylor_green(20)
     _, box_mean = bench.mean_neighbours(box)
     assert bench.interacting_pairs(box) == pytest.approx((box_mean - 1.0) * 400 / 2, rel=1e-12)
+
+
+def test_current_interacting_pairs_follow_the_flow():
+    """The pairs of a simulation's current state: at the start those of the scene's points (the
+    storage is cell-ordered, walls mixed in); after the Taylor-Green flow has deformed its lattice,
+    more of them, as a brute-force periodic search of the same positions counts."""
+    from scipy.spatial import cKDTree
+
+    from sphlab import bench, scenes
+    from sphlab.engine import build_simulation
+    tank = bench.dambreak_scene(12, "verlet")
+    sim = build_simulation(tank, 1).simulation
+    assert bench.current_interacting_pairs(tank, sim.fields()) == bench.interacting_pairs(tank)
+    box = scenes.taylor_green(24)
+    sim = build_simulation(box, 1).simulation
+    start = bench.current_interacting_pairs(box, sim.fields())
+    assert start == bench.interacting_pairs(box)
+    sim.advance(0.05)
+    x = np.mod(np.asarray(sim.fields()["position"]), 1.0)
+    brute = len(cKDTree(x, boxsize=1.0).query_pairs(2.0 * box.smoothing_length * (1 - 1e-12)))
+    now = bench.current_interacting_pairs(box, sim.fields())
+    assert now == brute and now > 1.04 * start
 
 
 def test_scaling_quick_controls_the_wait_policy(scaling_quick):

@@ -115,17 +115,38 @@ def default_steps(n: int, quick: bool) -> int:
     return 10 if quick else max(2 * CHUNK_STEPS, round(200 * (1e4 / n) ** 0.6))
 
 
+def _pairs_within_support(scene: Scene, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs (i, j) of ``points`` within 2h, in ``scene``'s domain (its periodic axes wrapped)."""
+    fn = _engine.neighbour_pairs_2d if scene.dimension == 2 else _engine.neighbour_pairs_3d
+    i, j = fn(np.ascontiguousarray(points, float), np.asarray(scene.domain.lower, float),
+              np.asarray(scene.domain.upper, float), list(scene.domain.periodic or (False,) * scene.dimension),
+              2.0 * scene.smoothing_length)
+    return np.asarray(i), np.asarray(j)
+
+
 def _initial_pairs(scene: Scene) -> tuple[np.ndarray, np.ndarray, int, int]:
     """The pairs (i, j) within 2h of the initial positions, fluid particles first (index < nf),
     with nf and the particle count."""
     pts = np.concatenate([f.points for f in scene.fluids] + [w.points for w in scene.walls]
                          + [b.points for b in scene.bodies])
     nf = sum(len(f.points) for f in scene.fluids)
-    fn = _engine.neighbour_pairs_2d if scene.dimension == 2 else _engine.neighbour_pairs_3d
-    i, j = fn(np.ascontiguousarray(pts, float), np.asarray(scene.domain.lower, float),
-              np.asarray(scene.domain.upper, float), list(scene.domain.periodic or (False,) * scene.dimension),
-              2.0 * scene.smoothing_length)
-    return np.asarray(i), np.asarray(j), nf, len(pts)
+    i, j = _pairs_within_support(scene, pts)
+    return i, j, nf, len(pts)
+
+
+def current_interacting_pairs(scene: Scene, fields: dict[str, np.ndarray]) -> int:
+    """The pairs the half-pair pass evaluates in a simulation's current state (``fields``, of a
+    simulation of ``scene``): those within 2h with at least one fluid end. A flow that deforms its
+    initial lattice changes them: the Taylor-Green lattice's 12.0 per particle become 13.0 by
+    t = 0.01 and 13.5-14.0 by t = 0.05-0.1, at any resolution."""
+    pts = np.asarray(fields["position"])
+    if scene.domain.periodic and any(scene.domain.periodic):  # a point may sit just past a periodic face
+        lower, extent = np.asarray(scene.domain.lower, float), np.asarray(scene.domain.upper, float) - scene.domain.lower
+        wrap = np.asarray(scene.domain.periodic)
+        pts = np.where(wrap, lower + np.mod(pts - lower, extent), pts)
+    i, j = _pairs_within_support(scene, pts)
+    fluid = np.asarray(fields["kind"]) == 0
+    return int(np.count_nonzero(fluid[i] | fluid[j]))
 
 
 def mean_neighbours(scene: Scene) -> tuple[float, float]:

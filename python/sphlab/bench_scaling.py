@@ -9,11 +9,23 @@ at 1e4, 3 % at 1e6), and a wall particle with no fluid in reach skips its neighb
 the first ratio also measures the scene's make-up (reported beside it as the ratio of fluid
 shares: what an engine with a flat cost per fluid particle-step and free idle walls would show,
 1.31 for the dam break from 1e4 to 1e6, beyond 25 % by itself), and the O(N) verdict is on the
-cost per fluid particle-step; the wall-free Taylor-Green series has one cost. Beside each size's
-multi-thread run, as many 1-thread copies of it at once (the machine's ceiling for that size: a
-shared host gives memory-bound large sizes more of a second core than compute-bound small ones),
-and each multi-thread run's speed-up as a fraction of it (``--no-ceiling`` skips them). And the shared-machine
-check: a 2-thread run with the other core kept busy by a CPU-burning subprocess, under each
+cost per fluid particle-step; the wall-free Taylor-Green series has one cost. Every size is timed
+over the same steps (64 after a warm-up of 6) in turns of 8 that each start with a sort, so the
+sort's share of a step is the same at every size (until 2026-12-25 a small size took 200-400
+steps in turns of 25-50, a large one 64 in turns of 8); a small size's run is repeated on fresh
+copies (:func:`replicas`) for a long enough timing. The flow's state still differs: a flow deforms
+its initial lattice with simulated time, and an equal number of steps covers less of it at a finer
+resolution. The Taylor-Green lattice's 12.0 pairs per particle within 2h become 13.0 by t = 0.01
+and 13.5-14.0 by t = 0.05-0.1, at any resolution; timed at the same t = 0.1, its 1e4, 1e5 and 3e5
+runs cost 528 / 554 / 531 ns per particle-step. So the pairs the step evaluates are counted at the
+start and the end of the timed steps, and the cost per interacting pair is given beside
+(information). The sizes of a series take turns (ROUNDS side-by-side rounds), and the verdict's
+cost of a size is the median of its turns' costs: the host's slow phases (turns 1.5-2x dearer for
+seconds at a time) land on whichever sizes' turns they meet; the mean is reported beside it, and
+each size's spread of turns. Beside each size's multi-thread run, as many 1-thread copies of it at
+once (the machine's ceiling for that size: a shared host gives memory-bound large sizes more of a
+second core than compute-bound small ones), and each multi-thread run's speed-up as a fraction of
+it (``--no-ceiling`` skips them). And the shared-machine check: a 2-thread run with the other core kept busy by a CPU-burning subprocess, under each
 OpenMP wait policy, as the slowdown against the same run unloaded. Each policy runs in its own
 persistent subprocess with a controlled environment, all advanced side by side, because libgomp
 reads it once when it loads and :mod:`sphlab.engine` sets ``GOMP_SPINCOUNT=3000`` if it is unset;
@@ -38,6 +50,7 @@ import xarray as xr
 
 from sphlab import bench, scenes  # imports sphlab.engine: GOMP_SPINCOUNT is set in this process from here on
 from sphlab.bench_load import busy_core
+from sphlab.bench_timing import pool_records
 from sphlab.io import write_dataset, write_text
 from sphlab.provenance import provenance_attrs
 
@@ -48,7 +61,10 @@ O_N_TOLERANCE = 0.25
 # A timed run whose fastest particle ends above this many times the scene's reference velocity
 # went unstable (a Verlet Taylor-Green run reached 4-8 U while its densities stayed within 1.5 %).
 UNSTABLE_SPEED_RATIO = 3.0
-ROUNDS = 8  # turns of the side-by-side timing of a series (the largest size advances 8 steps per turn)
+ROUNDS = 8  # turns of the side-by-side timing of a series, CHUNK_STEPS (8) steps each, at every size
+# A small size's run is repeated on fresh copies for about this many particle-steps per repeat.
+REPLICA_PARTICLE_STEPS = 5e6
+MAX_REPLICAS = 16
 
 
 class Policy(NamedTuple):
@@ -83,43 +99,76 @@ def scene_for(name: str, target: float) -> Any:
     return bench.still_water_scene(bench.nearest(bench.still_water_count, target), "verlet")
 
 
+def replicas(n: int, steps: int, repeats: int) -> int:
+    """Simulations of an ``n``-particle size timed (one after another, each its own turns): about
+    ``repeats`` x REPLICA_PARTICLE_STEPS particle-steps in all, and at most MAX_REPLICAS. Every
+    size takes the same steps from the same start, so a small size needs several copies of its
+    run for a timing as long as a large one's."""
+    return max(1, min(MAX_REPLICAS, round(repeats * REPLICA_PARTICLE_STEPS / (n * steps))))
+
+
 def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d: Sequence[float],
                   threads: Sequence[int], quick: bool, repeats: int, wait: float = 0.0,
                   ceiling: bool = True) -> list[dict[str, Any]]:
     """Each scene's sizes and thread counts timed side by side (:func:`sphlab.bench.time_side_by_side`:
-    every (size, threads) built, then all advanced in turn, each its share of ``repeats`` x
-    default_steps steps per round), after waiting up to ``wait`` s for idle CPUs. With ``ceiling``,
-    each size also runs as as many 1-thread copies at once as the largest thread count (record
+    every (size, threads) built, then all advanced in turn, ROUNDS rounds of CHUNK_STEPS steps),
+    after waiting up to ``wait`` s for idle CPUs. Every size takes the same steps after the same
+    warm-up, so that each is timed in the same state of its flow (:func:`replicas` copies of the
+    small ones' runs, pooled by :func:`sphlab.bench_timing.pool_records`). With ``ceiling``, each
+    size also runs as as many 1-thread copies at once as the largest thread count (record
     ``copies`` > 1, ``threads`` the cores in use): the speed-up the machine gives independent work
     at that size, the ceiling of the multi-thread run's (:func:`thread_speed_ups`)."""
     records: list[dict[str, Any]] = []
     most = max(threads)
+    steps = bench.default_steps(0, True) if quick else ROUNDS * bench.CHUNK_STEPS
+    rounds = 2 if quick else ROUNDS
     for name, sizes in (("dambreak_2d", sizes_2d), ("taylor_green_2d", sizes_tg), ("still_water_3d", sizes_3d)):
         if not sizes:
             continue
-        variants, steps, pairs = {}, {}, {}
+        variants, runs = {}, {}
         for target in sizes:
             scene = scene_for(name, target)
-            n_pairs = bench.interacting_pairs(scene)
-            runs = [(f"{name}/N{target:.0e}/t{t}", t, 1) for t in threads]
+            count = 1 if quick else replicas(sum(len(f.points) for f in scene.fluids)
+                                             + sum(len(w.points) for w in scene.walls), steps, repeats)
+            size_runs = [(f"{name}/N{target:.0e}/t{t}", t, 1) for t in threads]
             if ceiling and most > 1:
-                runs.append((f"{name}/N{target:.0e}/copies{most}", 1, most))
-            for key, t, copies in runs:
-                variants[key], pairs[key] = (scene, t, copies), n_pairs
-                # at least ROUNDS chunks for the largest size: its steps are long, the drift seconds
-                steps[key] = max(repeats * bench.default_steps(int(target), quick), 0 if quick else ROUNDS * bench.CHUNK_STEPS)
+                size_runs.append((f"{name}/N{target:.0e}/copies{most}", 1, most))
+            for key, t, copies in size_runs:
+                runs[key] = [f"{key}/r{k}" for k in range(count)]
+                for replica in runs[key]:
+                    variants[replica] = (scene, t, copies)
         idle = wait_idle(max(threads) - 0.3, wait)
-        rounds = max(1, min(steps.values()) // (5 if quick else bench.CHUNK_STEPS))
-        for key, rec in bench.time_side_by_side(variants, steps, rounds).items():
-            copies = variants[key][2]
+        timed = bench.time_side_by_side(variants, steps, rounds, bench.current_interacting_pairs)
+        for key, replica_keys in runs.items():
+            rec = pool_records([timed[r] for r in replica_keys])
+            copies = variants[replica_keys[0]][2]
             what = f"{copies} 1-thread copies" if copies > 1 else f"threads={rec['threads']}"
-            print(f"  {name}: N={rec['particles']} {what} {rec['cost_ns']:.0f} ns/part-step, "
-                  f"{rec['cost_ns_fluid']:.0f} per fluid particle-step (load {rec['load_1min']:.2f}, {idle:.2f} CPUs "
-                  f"idle before)", flush=True)
-            records.append({**rec, "scene": name, "idle_cpus": idle, "copies": copies, "pairs": pairs[key],
-                            "cost_ns_pair": rec["cost_ns"] * rec["particles"] / pairs[key],
-                            "max_speed_ratio": rec["max_speed"] / rec["reference_speed"]})
+            turns = " ".join(f"{c:.0f}" for c in turn_costs(rec, copies))
+            print(f"  {name}: N={rec['particles']} {what} x{len(replica_keys)} runs {rec['cost_ns']:.0f} ns/part-step, "
+                  f"{rec['cost_ns_fluid']:.0f} per fluid particle-step, turns {turns} (load {rec['load_1min']:.2f}, "
+                  f"{idle:.2f} CPUs idle before)", flush=True)
+            pairs = 0.5 * (rec["pairs_start"] + rec["pairs_end"])  # over the timed steps
+            stats = turn_statistics(rec, copies)
+            records.append({**rec, "scene": name, "idle_cpus": idle, "copies": copies, "pairs": pairs,
+                            "replicas": len(replica_keys), "cost_ns_pair": stats["cost_ns_fluid_median"] * rec["fluid_particles"] / pairs,
+                            "max_speed_ratio": rec["max_speed"] / rec["reference_speed"], **stats})
     return records
+
+
+def turn_costs(rec: dict[str, Any], copies: int) -> np.ndarray:
+    """ns per fluid particle-step of each timed turn of a record (its ``copies`` simulations at once)."""
+    per_step = np.asarray(rec["turn_wall_times"]) / np.asarray(rec["turn_steps"])
+    return 1e9 * per_step / (copies * rec["fluid_particles"])
+
+
+def turn_statistics(rec: dict[str, Any], copies: int) -> dict[str, float]:
+    """The cost per fluid particle-step of each timed turn of a record (``turn_wall_times`` over
+    ``turn_steps``): their median ``cost_ns_fluid_median``, and ``turn_spread``, their
+    interquartile range over the median. A turn that another process's burst slowed counts once in
+    the median, whatever its length, while the mean (``cost_ns_fluid``) takes all of its time."""
+    cost = turn_costs(rec, copies)
+    q25, q50, q75 = np.percentile(cost, [25, 50, 75])
+    return {"cost_ns_fluid_median": float(q50), "turn_spread": float((q75 - q25) / q50), "turns": len(cost)}
 
 
 def unstable(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -321,8 +370,18 @@ def policy_rounds(rounds: int, out: Path, steps: int = 200, chunk_steps: int = 2
 
 SCALING_VARS = ("particles", "fluid_particles", "threads", "steps", "wall_time", "particle_steps_per_s", "cost_ns",
                 "cost_ns_fluid", "load_1min")
-PAIR_VARS = {"pairs": ("1", "pairs within 2h of the initial positions with a fluid end (those the pair pass evaluates)"),
-             "cost_ns_pair": ("ns", "wall time per interacting pair and step (the pairs at the initial positions)"),
+TURN_VARS = {"cost_ns_fluid_median": ("ns", "median over the timed turns (side-by-side rounds) of the wall time per fluid "
+                                            "particle-step: the cost the O(N) verdict compares"),
+             "turn_spread": ("1", "interquartile range over median of the timed turns' cost per fluid particle-step "
+                                   "(the host's drift during the run)"),
+             "turns": ("1", "timed turns (side-by-side rounds with steps), of all replicas"),
+             "replicas": ("1", "simulations of the size timed one after another, the same steps each, pooled")}
+PAIR_VARS = {"pairs": ("1", "pairs within 2h with a fluid end (those the pair pass evaluates): the mean of their "
+                           "counts at the start and the end of the timed steps"),
+             "pairs_start": ("1", "pairs within 2h with a fluid end at the start of the timed steps"),
+             "pairs_end": ("1", "pairs within 2h with a fluid end at the end of the timed steps"),
+             "cost_ns_pair": ("ns", "median over the timed turns of the wall time per interacting pair and step (the "
+                                    "pairs of the timed steps)"),
              "max_speed_ratio": ("1", "largest particle speed at the end of the timed steps over the scene's reference "
                                       f"velocity (above {UNSTABLE_SPEED_RATIO:g}: the run went unstable, and its timing "
                                       "is not that of the scene)")}
@@ -349,12 +408,12 @@ POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OM
 
 
 def to_dataset(records: list[dict[str, Any]], speed_ups: list[dict[str, Any]], policies: list[dict[str, Any]],
-               lin: dict[str, float], lin_fluid: dict[str, float], make_up: dict[str, float],
-               lin_pair: dict[str, float], attrs: dict[str, Any]) -> xr.Dataset:
+               lin: dict[str, float], lin_fluid: dict[str, float], lin_median: dict[str, float],
+               make_up: dict[str, float], lin_pair: dict[str, float], attrs: dict[str, Any]) -> xr.Dataset:
     """Scaling rows on ``case`` (the ceiling's copies too, ``copies`` > 1), with the multi-thread
     rows' speed-up, ceiling and fraction of it (:func:`thread_speed_ups`; NaN on other rows), policy
-    rows on ``policy``, the O(N) ratios (per particle-step, per fluid particle-step and per interacting pair, and the
-    scenes' make-up ratio) on ``series``."""
+    rows on ``policy``, the O(N) ratios (per particle-step, per fluid particle-step as the mean and as the median
+    of the timed turns, the verdict's, and per interacting pair, and the scenes' make-up ratio) on ``series``."""
     def label(r: dict[str, Any]) -> str:
         copies = r.get("copies", 1)
         return f"{r['scene']}:N{r['particles']}:" + (f"copies{copies}" if copies > 1 else f"t{r['threads']}")
@@ -364,7 +423,7 @@ def to_dataset(records: list[dict[str, Any]], speed_ups: list[dict[str, Any]], p
     for key in SCALING_VARS:
         units, long_name = bench.VARIABLES[key]
         ds[key] = ("case", np.array([r[key] for r in records]), {"units": units, "long_name": long_name})
-    for key, (units, long_name) in PAIR_VARS.items():
+    for key, (units, long_name) in {**PAIR_VARS, **TURN_VARS}.items():
         ds[key] = ("case", np.array([r[key] for r in records]), {"units": units, "long_name": long_name})
     ds["scene"] = ("case", np.array([r["scene"] for r in records], dtype=object))
     ds["idle_cpus"] = ("case", np.array([r["idle_cpus"] for r in records]), {"units": IDLE[0], "long_name": IDLE[1]})
@@ -381,13 +440,17 @@ def to_dataset(records: list[dict[str, Any]], speed_ups: list[dict[str, Any]], p
     ds["cost_max_over_min"] = ("series", np.array(list(lin.values())), {
         "units": "1", "long_name": f"max/min ns per particle-step over N (O(N) if <= {1 + O_N_TOLERANCE})"})
     ds["cost_fluid_max_over_min"] = ("series", np.array([lin_fluid[k] for k in lin]), {
-        "units": "1", "long_name": f"max/min ns per fluid particle-step over N (O(N) if <= {1 + O_N_TOLERANCE})"})
+        "units": "1", "long_name": "max/min ns per fluid particle-step (all timed steps' mean) over N"})
+    ds["cost_fluid_median_max_over_min"] = ("series", np.array([lin_median[k] for k in lin]), {
+        "units": "1", "long_name": "max/min ns per fluid particle-step (the median of the timed turns) over N: the O(N) "
+                                   f"verdict's ratio (O(N) if <= {1 + O_N_TOLERANCE})"})
     ds["fluid_share_max_over_min"] = ("series", np.array([make_up[k] for k in lin]), {
         "units": "1", "long_name": "max/min fluid share of the particles over N: the max/min ns per particle-step of "
                                    "an engine with a flat cost per fluid particle-step and free idle walls"})
     ds["cost_pair_max_over_min"] = ("series", np.array([lin_pair[k] for k in lin]), {
-        "units": "1", "long_name": "max/min ns per interacting pair and step over N (information: the pairs per "
-                                   "particle move with the scene's make-up and the lattice's rounding at 2h)"})
+        "units": "1", "long_name": "max/min ns per interacting pair and step (median of turns) over N (information: "
+                                   "the pairs per particle move with the scene's make-up, the lattice's rounding at "
+                                   "2h and the flow's deformation of the lattice)"})
     ds.attrs.update(attrs)
     return ds
 
@@ -405,9 +468,8 @@ def plot(records: list[dict[str, Any]], policies: list[dict[str, Any]], path: Pa
         rs = sorted((r for r in records if (r["scene"], r["threads"]) == key), key=lambda r: r["particles"])
         line, = ax.semilogx([r["particles"] for r in rs], [r["cost_ns"] for r in rs],
                             "o-" if key[0][-2] == "2" else "s--", label=f"{key[0]}, {key[1]} thr")
-        if any(r["fluid_particles"] < r["particles"] for r in rs):  # walls in the count: the fluid-only cost too
-            ax.semilogx([r["particles"] for r in rs], [r["cost_ns_fluid"] for r in rs], ":", color=line.get_color(),
-                        label=f"{key[0]}, {key[1]} thr, per fluid particle")
+        ax.semilogx([r["particles"] for r in rs], [r["cost_ns_fluid_median"] for r in rs], ":", color=line.get_color(),
+                    label=f"{key[0]}, {key[1]} thr, per fluid particle, median of turns (the verdict's)")
     ax.set(xlabel="particles N", ylabel="ns per particle-step", title="Cost per particle-step (Verlet)", ylim=(0, None))
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
@@ -444,7 +506,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--no-ceiling", action="store_true",
                     help="skip the ceiling runs (per size, as many 1-thread copies at once as the most threads)")
     ap.add_argument("--shared-size", type=float, default=None, help="dam-break size of the shared check (1e4)")
-    ap.add_argument("--repeats", type=int, default=None, help="interleaved repeats (default 2; 1 with --quick)")
+    ap.add_argument("--repeats", type=int, default=None,
+                    help="timing length: small sizes run on about REPEATS x 5e6 / (N x 64) fresh copies (default 2; "
+                         "1 with --quick)")
     ap.add_argument("--wait-idle", type=float, default=None,
                     help="before each timed (unloaded) run, wait up to this many s for enough idle CPUs (default 30; "
                          "0 with --quick)")
@@ -477,6 +541,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     records = scaling_cases(sizes_2d, sizes_tg, sizes_3d, threads, args.quick, repeats, wait, not args.no_ceiling)
     single, ups = threaded(records), thread_speed_ups(records)
     lin, lin_fluid, make_up = linearity(single), linearity(single, "cost_ns_fluid"), make_up_ratio(single)
+    lin_median = linearity(single, "cost_ns_fluid_median")
     lin_pair = linearity(single, "cost_ns_pair")
     policies = shared_machine(shared_size, bench.default_steps(int(shared_size), args.quick), 2, repeats, wait)
     end_load = os.getloadavg()
@@ -486,14 +551,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         **bench.machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
         "integrator": "verlet", "benchmark": "sphlab cost per particle-step against N, threads and wait policy"})
     args.out.mkdir(parents=True, exist_ok=True)
-    write_dataset(to_dataset(records, ups, policies, lin, lin_fluid, make_up, lin_pair, attrs),
+    write_dataset(to_dataset(records, ups, policies, lin, lin_fluid, lin_median, make_up, lin_pair, attrs),
                   args.out / "bench_scaling.nc")
     plot(records, policies, args.out / "bench_scaling.png")
-    print("\n| scene | N | fluid | threads | steps | ns/part-step | ns/fluid part-step | pairs/particle | ns/pair-step | "
-          "Mpart-steps/s | load | idle CPUs before |\n|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("\n| scene | N | fluid | threads | steps | ns/part-step | ns/fluid part-step | median of turns (spread) | "
+          "pairs/particle | ns/pair-step | Mpart-steps/s | load | idle CPUs before |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in single:
         print(f"| {r['scene']} | {r['particles']} | {r['fluid_particles']} | {r['threads']} | {r['steps']} | "
-              f"{r['cost_ns']:.0f} | {r['cost_ns_fluid']:.0f} | {r['pairs'] / r['particles']:.2f} | "
+              f"{r['cost_ns']:.0f} | {r['cost_ns_fluid']:.0f} | {r['cost_ns_fluid_median']:.0f} "
+              f"({r['turn_spread']:.2f}) | {r['pairs'] / r['particles']:.2f} | "
               f"{r['cost_ns_pair']:.1f} | "
               f"{r['particle_steps_per_s'] / 1e6:.2f} | {r['load_1min']:.2f} | {r['idle_cpus']:.2f} |")
     for r in unstable(records):
@@ -501,11 +568,12 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"particle at {r['max_speed_ratio']:.1f}x the reference velocity: the run went unstable, and its "
               "timing is not that of the scene")
     print("\nO(N) check, max/min over N: ns per particle-step (and that of the scene's make-up alone: a flat cost per"
-          " fluid particle-step and free idle walls) | ns per fluid particle-step, within 25 % passes (the verdict):")
+          " fluid particle-step and free idle walls) | ns per fluid particle-step, mean of all timed steps | the median"
+          " of the timed turns, within 25 % passes (the verdict):")
     for series, ratio in lin.items():
-        verdict = "PASS" if lin_fluid[series] <= 1 + O_N_TOLERANCE else "FAIL"
-        print(f"  {series}: {ratio:.3f} (make-up {make_up[series]:.3f}) | {lin_fluid[series]:.3f} {verdict} "
-              f"(per interacting pair: {lin_pair[series]:.3f})")
+        verdict = "PASS" if lin_median[series] <= 1 + O_N_TOLERANCE else "FAIL"
+        print(f"  {series}: {ratio:.3f} (make-up {make_up[series]:.3f}) | {lin_fluid[series]:.3f} | "
+              f"{lin_median[series]:.3f} {verdict} (per interacting pair: {lin_pair[series]:.3f})")
     if ups:
         print("\nSpeed-up over 1 thread per size, the machine's ceiling (1-thread copies at once) and the fraction of it:")
         for scene in dict.fromkeys(u["scene"] for u in ups):

@@ -17,6 +17,8 @@ from sphlab.engine import build_simulation  # sets GOMP_SPINCOUNT before the eng
 from sphlab.scene import Scene
 
 PHASES = ("sort", "interaction", "integration", "probes", "open_boundaries")
+# The pairs a simulation of a scene evaluates in its current state (its fields): sphlab.bench.current_interacting_pairs
+PairCounter = Callable[[Scene, dict[str, Any]], int]
 
 
 def rss_bytes() -> int:
@@ -68,7 +70,8 @@ class TimedVariant:
     """One benchmark variant's simulations (``copies`` of them, 1 thread each, when copies > 1),
     built and warmed up, and the wall time of their timed steps so far."""
 
-    def __init__(self, scene: Scene, threads: int, copies: int, warmup: int, adapt_threads: bool = False) -> None:
+    def __init__(self, scene: Scene, threads: int, copies: int, warmup: int, adapt_threads: bool = False,
+                 count_pairs: PairCounter | None = None) -> None:
         if copies > 1 and threads != 1:
             raise ValueError(f"copies = {copies} runs 1-thread simulations side by side: threads must be 1, "
                              f"not {threads}")
@@ -80,9 +83,15 @@ class TimedVariant:
         for sim in self.sims:
             run_steps(sim, warmup, self.guess)
         self.rss = (rss_bytes() - rss0) / copies
+        # the pairs the step evaluates, at the start and the end of the timed steps (the flow changes them)
+        self.count_pairs = count_pairs
+        self.pairs_start = count_pairs(scene, self.sims[0].fields()) if count_pairs else 0
         self.before, self.first_step = self.sims[0].timings(), self.sims[0].step
         self.reduced_before = reduced_thread_steps(self.sims[0])
         self.wall = self.cpu = 0.0
+        # each timed turn's wall time and steps: a robust cost per step (their median) beside the mean
+        self.turn_walls: list[float] = []
+        self.turn_steps: list[int] = []
 
     def advance(self, steps: int) -> None:
         """Time ``steps`` more steps (of every copy at once)."""
@@ -96,14 +105,18 @@ class TimedVariant:
         self._timed(lambda sim: sim.advance(max(t, sim.time), stop_at=end))
 
     def _timed(self, run: Callable[[Any], None]) -> None:
-        cpu0 = cpu_seconds()
+        cpu0, step0 = cpu_seconds(), self.sims[0].step
         if self.copies == 1:
             start = time.perf_counter()
             run(self.sims[0])
-            self.wall += time.perf_counter() - start
+            wall = time.perf_counter() - start
         else:
-            self.wall += run_concurrently([lambda s=s: run(s) for s in self.sims])
+            wall = run_concurrently([lambda s=s: run(s) for s in self.sims])
+        self.wall += wall
         self.cpu += cpu_seconds() - cpu0
+        if self.sims[0].step > step0:
+            self.turn_walls.append(wall)
+            self.turn_steps.append(self.sims[0].step - step0)
 
     def record(self) -> dict[str, Any]:
         """The timed steps so far as a benchmark record; frees the simulations."""
@@ -114,17 +127,44 @@ class TimedVariant:
         # adapt_threads runs: timed steps below the full count
         reduced = reduced_thread_steps(sim) - self.reduced_before
         cores = self.threads * copies
+        pairs_end = self.count_pairs(self.scene, fields) if self.count_pairs else 0
         self.sims.clear()
         gc.collect()
         fluid = sum(len(f.points) for f in self.scene.fluids)
-        return {"particles": n, "fluid_particles": fluid, "threads": cores,
+        return {"particles": n, "fluid_particles": fluid, "threads": cores, "copies": copies,
                 "steps": done, "wall_time": wall, "phase_time": [after[p] - self.before[p] for p in PHASES],
                 "particle_steps_per_s": copies * n * done / wall, "cost_ns": 1e9 * wall / (copies * n * done),
                 "cost_ns_fluid": 1e9 * wall / (copies * fluid * done),
                 "peak_rss_per_particle": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0 / n,
                 "rss_increase_per_particle": self.rss / n, "integrator": self.scene.physics.integrator,
                 "load_1min": self.load, "cpu_share": self.cpu / (wall * cores), "reduced_thread_steps": reduced,
-                "max_speed": speed, "reference_speed": self.scene.physics.reference_velocity_value}
+                "max_speed": speed, "reference_speed": self.scene.physics.reference_velocity_value,
+                "turn_wall_times": list(self.turn_walls), "turn_steps": list(self.turn_steps),
+                "pairs_start": self.pairs_start, "pairs_end": pairs_end}
+
+
+def pool_records(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """One record of several timed runs of one scene, threads and copies (:meth:`TimedVariant.record`'s
+    fields): their steps, wall, phase and CPU times added, their turns in one list, the costs over
+    the sums, the fastest particle of any; one record comes back as it is."""
+    if len(records) == 1:
+        return dict(records[0])
+    first = records[0]
+    if len({(r["particles"], r["threads"], r["copies"]) for r in records}) != 1:
+        raise ValueError("pool_records: the runs must be of one scene size, thread count and copies")
+    n, fluid, copies = first["particles"], first["fluid_particles"], first["copies"]
+    done, wall = sum(r["steps"] for r in records), sum(r["wall_time"] for r in records)
+    return {**first, "steps": done, "wall_time": wall,
+            "phase_time": [sum(p) for p in zip(*(r["phase_time"] for r in records))],
+            "particle_steps_per_s": copies * n * done / wall, "cost_ns": 1e9 * wall / (copies * n * done),
+            "cost_ns_fluid": 1e9 * wall / (copies * fluid * done),
+            "peak_rss_per_particle": max(r["peak_rss_per_particle"] for r in records),
+            "rss_increase_per_particle": float(np.mean([r["rss_increase_per_particle"] for r in records])),
+            "cpu_share": sum(r["cpu_share"] * r["wall_time"] for r in records) / wall,
+            "reduced_thread_steps": sum(r["reduced_thread_steps"] for r in records),
+            "max_speed": max(r["max_speed"] for r in records),
+            "turn_wall_times": [w for r in records for w in r["turn_wall_times"]],
+            "turn_steps": [k for r in records for k in r["turn_steps"]]}
 
 
 def time_case(scene: Scene, threads: int, steps: int, warmup: int, copies: int = 1) -> dict[str, Any]:
@@ -141,14 +181,15 @@ def time_case(scene: Scene, threads: int, steps: int, warmup: int, copies: int =
 
 
 def time_side_by_side(variants: dict[str, tuple[Scene, int, int]], steps: int | dict[str, int],
-                      rounds: int) -> dict[str, dict[str, Any]]:
+                      rounds: int, count_pairs: PairCounter | None = None) -> dict[str, dict[str, Any]]:
     """Time ``steps`` steps (one count, or one per variant) of each variant (scene, threads, copies),
     all built and warmed up first, then advanced in turn over ``rounds`` rounds, each variant a
     ``1/rounds`` share of its steps per round, so the shared host's drift (20-40 % over seconds on
     some days) hits them alike and their ratios (speed-ups, physics costs, cost against N) hold
-    within a run. Each ``advance`` of a lazily sorted scene starts with a sort: chunks of several steps."""
+    within a run. Each ``advance`` of a lazily sorted scene starts with a sort: chunks of several steps.
+    With ``count_pairs``, each record has the interacting pairs at the start and end of its timed steps."""
     total = steps if isinstance(steps, dict) else dict.fromkeys(variants, steps)
-    timed = {key: TimedVariant(scene, threads, copies, max(2, total[key] // 10))
+    timed = {key: TimedVariant(scene, threads, copies, max(2, total[key] // 10), count_pairs=count_pairs)
              for key, (scene, threads, copies) in variants.items()}
     for k in range(rounds):
         for key, t in timed.items():
