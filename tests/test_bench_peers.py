@@ -106,19 +106,19 @@ def scaling_quick(tmp_path_factory):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         assert bench_scaling.main(["--out", str(out), "--quick", "--sizes-2d", "1e3,2e3", "--sizes-tg", "400",
-                                   "--sizes-3d", "1e3"]) == 0
+                                   "--sizes-3d", "1e3", "--sizes-tg3d", "1e3"]) == 0
     return out, read_dataset(out / "bench_scaling.nc")
 
 
 def test_scaling_quick_writes_complete_results(scaling_quick):
     out, ds = scaling_quick
     assert (out / "bench_scaling.png").stat().st_size > 0
-    assert set(ds["scene"].values) == {"dambreak_2d", "taylor_green_2d", "still_water_3d"}
+    assert set(ds["scene"].values) == {"dambreak_2d", "taylor_green_2d", "still_water_3d", "taylor_green_3d"}
     assert set(ds["threads"].values.tolist()) == {1, 2}
-    # 4 sizes at 1 and 2 threads, and each as 2 1-thread copies at once (the ceiling)
-    assert ds.sizes["case"] == 12 and (ds["cost_ns"] > 0).all() and (ds["steps"] >= 10).all()
+    # 5 sizes at 1 and 2 threads, and each as 2 1-thread copies at once (the ceiling)
+    assert ds.sizes["case"] == 15 and (ds["cost_ns"] > 0).all() and (ds["steps"] >= 10).all()
     copies = ds["copies"] > 1
-    assert int(copies.sum()) == 4 and (ds["threads"].where(copies, drop=True) == 2).all()
+    assert int(copies.sum()) == 5 and (ds["threads"].where(copies, drop=True) == 2).all()
     two = (ds["threads"] == 2) & ~copies
     for name in ("speed_up", "ceiling", "of_ceiling"):  # on the 2-thread rows only
         assert bool(np.isfinite(ds[name].where(two, drop=True)).all()) and bool(ds[name].where(~two, drop=True).isnull().all())
@@ -130,11 +130,11 @@ def test_scaling_quick_writes_complete_results(scaling_quick):
         assert float(ds["speed_up"].sel(case=case)) == pytest.approx(rate["two"] / rate["one"], rel=1e-12)
         assert float(ds["ceiling"].sel(case=case)) == pytest.approx(rate["copies"] / rate["one"], rel=1e-12)
         assert float(ds["of_ceiling"].sel(case=case)) == pytest.approx(rate["two"] / rate["copies"], rel=1e-12)
-    assert set(ds["series"].values) == {f"{s}/t{t}" for s in ("dambreak_2d", "taylor_green_2d", "still_water_3d")
-                                        for t in (1, 2)}
+    assert set(ds["series"].values) == {f"{s}/t{t}" for s in ("dambreak_2d", "taylor_green_2d", "still_water_3d",
+                                                              "taylor_green_3d") for t in (1, 2)}
     assert (ds["cost_max_over_min"] >= 1).all() and (ds["cost_fluid_max_over_min"] >= 1).all()
     # the fluid-only cost counts fewer particles for the same wall time: equal only without walls
-    walls = ds["scene"] != "taylor_green_2d"
+    walls = (ds["scene"] != "taylor_green_2d") & (ds["scene"] != "taylor_green_3d")
     assert (ds["fluid_particles"].where(walls, 0) < ds["particles"].where(walls, 1)).all()
     assert (ds["cost_ns_fluid"] > ds["cost_ns"]).where(walls, True).all()
     # the scenes' make-up ratio: the fluid shares' max/min per series, 1 without walls
@@ -146,10 +146,12 @@ def test_scaling_quick_writes_complete_results(scaling_quick):
         assert float(ds["cost_max_over_min"].sel(series=series)) == pytest.approx(float(cost.max() / cost.min()), rel=1e-12)
         ratio = float(ds["fluid_share_max_over_min"].sel(series=series))
         assert ratio == pytest.approx(float(share.max() / share.min()), rel=1e-12)
-        assert (ratio > 1.0) == (scene != "taylor_green_2d" and share.size > 1)  # walls, and sizes to compare
+        assert (ratio > 1.0) == (not scene.startswith("taylor_green") and share.size > 1)  # walls, sizes to compare
     tg = ds["scene"] == "taylor_green_2d"
     assert ((ds["fluid_particles"] == ds["particles"]) & (ds["particles"] == 400)).where(tg, True).all()
-    np.testing.assert_allclose(ds["cost_ns_fluid"].where(tg, 1), ds["cost_ns"].where(tg, 1), rtol=1e-12)
+    tg3 = ds["scene"] == "taylor_green_3d"
+    assert ((ds["fluid_particles"] == ds["particles"]) & (ds["particles"] == 1000)).where(tg3, True).all()
+    np.testing.assert_allclose(ds["cost_ns_fluid"].where(~walls, 1), ds["cost_ns"].where(~walls, 1), rtol=1e-12)
     # per interacting pair: the median turn's wall time over the pairs of the timed steps (information)
     assert (ds["pairs"] > ds["fluid_particles"]).all()
     np.testing.assert_allclose(ds["pairs"], 0.5 * (ds["pairs_start"] + ds["pairs_end"]), rtol=1e-12)

@@ -1,7 +1,8 @@
 """Engine scaling benchmark: ``python -m sphlab.bench_scaling --out DIR [--quick]``.
 
 Cost per particle-step against N (2-D dam break 1e4 ... 1e6, the periodic 2-D Taylor-Green
-vortex 1e4 ... 1e6, 3-D still water 1e4 ... 1e6) and against threads (1, 2), with the O(N)
+vortex 1e4 ... 1e6, 3-D still water 1e4 ... 1e6, and on request the periodic 3-D Taylor-Green
+vortex, whose make-up, unlike the tank's, does not change with N) and against threads (1, 2), with the O(N)
 check (max/min cost per particle-step within 25 % per series; the sizes and thread counts of a
 series timed side by side). The cost is given per particle-step (every particle counted) and
 per fluid particle-step: the tanks' wall share falls with N (26 % of the dam break's particles
@@ -56,6 +57,9 @@ from sphlab.provenance import provenance_attrs
 
 SIZES_2D = (1e4, 3e4, 1e5, 3e5, 1e6)
 SIZES_TG = SIZES_2D  # Taylor-Green: the dam break's sizes
+# The 3-D Taylor-Green vortex: a 3-D series without walls, opt-in (--sizes-tg3d): about 53 pairs per
+# particle and 1.5-2 us per particle-step on 2 threads, so 1e4-1e6 adds about 17 minutes.
+SIZES_TG_3D = SIZES_2D
 SIZES_3D = SIZES_2D  # 3-D still water: the issue's 1e4 ... 1e6 too (2e4 ... 2e5 until 2026-12-25)
 O_N_TOLERANCE = 0.25
 # A timed run whose fastest particle ends above this many times the scene's reference velocity
@@ -96,6 +100,10 @@ def scene_for(name: str, target: float) -> Any:
         scene = scenes.taylor_green(max(4, round(target ** 0.5)))
         scene.physics = dataclasses.replace(scene.physics, integrator="verlet")
         return scene
+    if name == "taylor_green_3d":  # periodic on every axis: the 3-D make-up is the same at every size
+        scene = scenes.taylor_green_3d(max(10, round(target ** (1 / 3))))  # 3 supports per axis
+        scene.physics = dataclasses.replace(scene.physics, integrator="verlet")
+        return scene
     return bench.still_water_scene(bench.nearest(bench.still_water_count, target), "verlet")
 
 
@@ -109,7 +117,7 @@ def replicas(n: int, steps: int, repeats: int) -> int:
 
 def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d: Sequence[float],
                   threads: Sequence[int], quick: bool, repeats: int, wait: float = 0.0,
-                  ceiling: bool = True) -> list[dict[str, Any]]:
+                  ceiling: bool = True, sizes_tg_3d: Sequence[float] = ()) -> list[dict[str, Any]]:
     """Each scene's sizes and thread counts timed side by side (:func:`sphlab.bench.time_side_by_side`:
     every (size, threads) built, then all advanced in turn, ROUNDS rounds of CHUNK_STEPS steps),
     after waiting up to ``wait`` s for idle CPUs. Every size takes the same steps after the same
@@ -122,7 +130,8 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d
     most = max(threads)
     steps = bench.default_steps(0, True) if quick else ROUNDS * bench.CHUNK_STEPS
     rounds = 2 if quick else ROUNDS
-    for name, sizes in (("dambreak_2d", sizes_2d), ("taylor_green_2d", sizes_tg), ("still_water_3d", sizes_3d)):
+    for name, sizes in (("dambreak_2d", sizes_2d), ("taylor_green_2d", sizes_tg), ("still_water_3d", sizes_3d),
+                        ("taylor_green_3d", sizes_tg_3d)):
         if not sizes:
             continue
         variants, runs = {}, {}
@@ -501,6 +510,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--sizes-2d", default=None, help="2-D dam-break sizes (default 1e4,3e4,1e5,3e5,1e6; 'none' skips "
                                                         "the series, as for the others)")
     ap.add_argument("--sizes-tg", default=None, help="periodic Taylor-Green sizes (default 1e4,3e4,1e5,3e5,1e6)")
+    ap.add_argument("--sizes-tg3d", default=None,
+                    help="periodic 3-D Taylor-Green sizes (default: none, 1e3 with --quick; 'all' for 1e4,3e4,1e5,3e5,1e6, "
+                         "about 17 minutes more)")
     ap.add_argument("--sizes-3d", default=None, help="3-D still-water sizes (default 1e4,3e4,1e5,3e5,1e6)")
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--no-ceiling", action="store_true",
@@ -530,6 +542,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     sizes_2d = parse_sizes(args.sizes_2d, (1e3, 2e3) if args.quick else SIZES_2D)
     sizes_tg = parse_sizes(args.sizes_tg, (1e3,) if args.quick else SIZES_TG)
+    sizes_tg_3d = SIZES_TG_3D if args.sizes_tg3d == "all" else parse_sizes(args.sizes_tg3d, (1e3,) if args.quick else ())
     sizes_3d = parse_sizes(args.sizes_3d, (1e3,) if args.quick else SIZES_3D)
     threads = [int(t) for t in args.threads.split(",")]
     repeats = max(1, args.repeats or (1 if args.quick else 2))
@@ -538,14 +551,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"load average at start: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} on {os.cpu_count()} CPUs")
     start = time.perf_counter()
     wait = args.wait_idle if args.wait_idle is not None else (0.0 if args.quick else 30.0)
-    records = scaling_cases(sizes_2d, sizes_tg, sizes_3d, threads, args.quick, repeats, wait, not args.no_ceiling)
+    records = scaling_cases(sizes_2d, sizes_tg, sizes_3d, threads, args.quick, repeats, wait, not args.no_ceiling,
+                            sizes_tg_3d)
     single, ups = threaded(records), thread_speed_ups(records)
     lin, lin_fluid, make_up = linearity(single), linearity(single, "cost_ns_fluid"), make_up_ratio(single)
     lin_median = linearity(single, "cost_ns_fluid_median")
     lin_pair = linearity(single, "cost_ns_pair")
     policies = shared_machine(shared_size, bench.default_steps(int(shared_size), args.quick), 2, repeats, wait)
     end_load = os.getloadavg()
-    options = {"sizes_2d": sizes_2d, "sizes_tg": sizes_tg, "sizes_3d": sizes_3d, "threads": threads, "quick": args.quick,
+    options = {"sizes_2d": sizes_2d, "sizes_tg": sizes_tg, "sizes_3d": sizes_3d, "sizes_tg_3d": sizes_tg_3d,
+               "threads": threads, "quick": args.quick,
                "repeats": repeats, "shared_size": shared_size, "wait_idle": wait, "ceiling": not args.no_ceiling}
     attrs = provenance_attrs(options, max(threads), time.perf_counter() - start, extra={
         **bench.machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),

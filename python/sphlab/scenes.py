@@ -49,6 +49,29 @@ def taylor_green(nx: int, end_time: float = 0.5, reynolds: float = 100.0, shifti
     )
 
 
+def taylor_green_3d(nx: int, end_time: float = 0.5, reynolds: float = 100.0, shifting: float = 10.0) -> Scene:
+    """The 3-D Taylor-Green vortex in the periodic unit cube (k = 2 pi, U = 1, nu = 1/Re):
+    u = U sin kx cos ky cos kz, v = -U cos kx sin ky cos kz, w = 0, p = rho U^2 / 16 (cos 2kx +
+    cos 2ky)(cos 2kz + 2) (Brachet et al. 1983). Every mode has |k|^2 = 3 k^2, so the kinetic
+    energy first decays as exp(-6 k^2 nu t), before the nonlinear transfer to smaller scales. The
+    physics of :func:`taylor_green`; no walls, so its make-up is the same at every resolution."""
+    dx = 1.0 / nx
+    pts = geometry.box((0, 0, 0), (1, 1, 1), dx)
+    k = 2 * np.pi
+    x, y, z = pts[:, 0], pts[:, 1], pts[:, 2]
+    u = np.column_stack([np.sin(k * x) * np.cos(k * y) * np.cos(k * z), -np.cos(k * x) * np.sin(k * y) * np.cos(k * z),
+                         np.zeros(len(pts))])
+    p = 1000.0 / 16 * (np.cos(2 * k * x) + np.cos(2 * k * y)) * (np.cos(2 * k * z) + 2)
+    return Scene(
+        name="taylor_green_3d", particle_spacing=dx, domain=Domain((0, 0, 0), (1, 1, 1), (True, True, True)),
+        physics=Physics(sound_speed=SoundSpeed(1.0, 10.0), gravity=(0.0, 0.0, 0.0),
+                        viscosity=LaminarViscosity(1.0 / reynolds), density_diffusion=0.1,
+                        shifting=Shifting(coefficient=shifting)),
+        end_time=end_time, fluids=[Fluid(pts, velocity=u, pressure=p)],
+        output=Output(diagnostics_interval=0.01, snapshot_times=[end_time]),
+    )
+
+
 def open_channel(dx: float = 0.02, length: float = 0.6, height: float = 0.2, speed: float = 1.0,
                  end_time: float = 1.0, walls: bool = False, outlet_mode: str = "remove",
                  inlet_density: str = "prescribed", prefill: bool = True, dim: int = 2) -> Scene:
