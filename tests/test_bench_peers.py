@@ -186,15 +186,27 @@ def test_unstable_runs_are_flagged():
 def test_median_of_turns_ignores_a_slow_turn():
     """One turn that another process slowed 2x moves the mean cost of a size by 1/8 of that, and
     not the median of its turns, the O(N) verdict's cost; the spread shows the turns' scatter."""
-    rec = {"fluid_particles": 1000, "turn_wall_times": [1e-3] * 7 + [2e-3], "turn_steps": [10] * 8}
-    stats = bench_scaling.turn_statistics(rec, 1)
+    rec = {"fluid_particles": 1000, "copies": 1, "turn_wall_times": [1e-3] * 7 + [2e-3], "turn_steps": [10] * 8}
+    stats = bench_scaling.turn_statistics(rec)
     assert stats["cost_ns_fluid_median"] == pytest.approx(100.0) and stats["turns"] == 8
     assert stats["turn_spread"] == pytest.approx(0.0)
-    np.testing.assert_allclose(bench_scaling.turn_costs(rec, 2), [50.0] * 7 + [100.0])  # 2 copies: twice the work
+    np.testing.assert_allclose(bench_scaling.turn_costs({**rec, "copies": 2}), [50.0] * 7 + [100.0])  # twice the work
     mean = 1e9 * sum(rec["turn_wall_times"]) / (1000 * sum(rec["turn_steps"]))
     assert mean == pytest.approx(112.5)
     uneven = {**rec, "turn_wall_times": [1e-3, 3e-3, 2e-3, 2e-3], "turn_steps": [10, 10, 20, 10]}
-    assert bench_scaling.turn_statistics(uneven, 1)["cost_ns_fluid_median"] == pytest.approx(150.0)  # 100 300 100 200
+    assert bench_scaling.turn_statistics(uneven)["cost_ns_fluid_median"] == pytest.approx(150.0)  # 100 300 100 200
+
+
+def test_pair_counter_counts_each_state_once(monkeypatch):
+    """The scaling benchmark's pair counter counts a state once, however many variants reach it,
+    and again for other positions or another scene."""
+    calls = []
+    monkeypatch.setattr(bench_scaling.bench, "current_interacting_pairs",
+                        lambda scene, fields: calls.append(1) or len(fields["position"]))
+    count, a, b = bench_scaling.pair_counter(), object(), object()
+    x = {"position": np.zeros((5, 2))}
+    assert [count(a, x), count(a, {"position": x["position"].copy()}), count(b, x)] == [5, 5, 5]
+    assert count(a, {"position": np.ones((5, 2))}) == 5 and len(calls) == 3
 
 
 def test_timed_turns_add_up_to_the_record():

@@ -26,8 +26,9 @@ seconds at a time) land on whichever sizes' turns they meet; the mean is reporte
 each size's spread of turns. Beside each size's multi-thread run, as many 1-thread copies of it at
 once (the machine's ceiling for that size: a shared host gives memory-bound large sizes more of a
 second core than compute-bound small ones), and each multi-thread run's speed-up as a fraction of
-it (``--no-ceiling`` skips them). And the shared-machine check: a 2-thread run with the other core kept busy by a CPU-burning subprocess, under each
-OpenMP wait policy, as the slowdown against the same run unloaded. Each policy runs in its own
+it (``--no-ceiling`` skips them). And the shared-machine check: a 2-thread run with the other
+core kept busy by a CPU-burning subprocess, under each OpenMP wait policy, as the slowdown
+against the same run unloaded. Each policy runs in its own
 persistent subprocess with a controlled environment, all advanced side by side, because libgomp
 reads it once when it loads and :mod:`sphlab.engine` sets ``GOMP_SPINCOUNT=3000`` if it is unset;
 the policies that need it unset load libgomp before sphlab. The effective values are read back
@@ -39,12 +40,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import hashlib
 import json
 import os
 import re
 import time
 from pathlib import Path
-from typing import Any, NamedTuple, Sequence
+from typing import Any, Callable, NamedTuple, Sequence
 
 import numpy as np
 import xarray as xr
@@ -147,35 +149,50 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d
                 for replica in runs[key]:
                     variants[replica] = (scene, t, copies)
         idle = wait_idle(max(threads) - 0.3, wait)
-        timed = bench.time_side_by_side(variants, steps, rounds, bench.current_interacting_pairs)
+        timed = bench.time_side_by_side(variants, steps, rounds, pair_counter())
         for key, replica_keys in runs.items():
             rec = pool_records([timed[r] for r in replica_keys])
-            copies = variants[replica_keys[0]][2]
+            copies = rec["copies"]
             what = f"{copies} 1-thread copies" if copies > 1 else f"threads={rec['threads']}"
-            turns = " ".join(f"{c:.0f}" for c in turn_costs(rec, copies))
+            turns = " ".join(f"{c:.0f}" for c in turn_costs(rec))
             print(f"  {name}: N={rec['particles']} {what} x{len(replica_keys)} runs {rec['cost_ns']:.0f} ns/part-step, "
                   f"{rec['cost_ns_fluid']:.0f} per fluid particle-step, turns {turns} (load {rec['load_1min']:.2f}, "
                   f"{idle:.2f} CPUs idle before)", flush=True)
             pairs = 0.5 * (rec["pairs_start"] + rec["pairs_end"])  # over the timed steps
-            stats = turn_statistics(rec, copies)
+            stats = turn_statistics(rec)
             records.append({**rec, "scene": name, "idle_cpus": idle, "copies": copies, "pairs": pairs,
                             "replicas": len(replica_keys), "cost_ns_pair": stats["cost_ns_fluid_median"] * rec["fluid_particles"] / pairs,
                             "max_speed_ratio": rec["max_speed"] / rec["reference_speed"], **stats})
     return records
 
 
-def turn_costs(rec: dict[str, Any], copies: int) -> np.ndarray:
+def pair_counter() -> Callable[[Any, dict[str, Any]], int]:
+    """:func:`sphlab.bench.current_interacting_pairs`, counted once per state: a size's thread
+    counts, ceiling copies and replicas take bitwise the same steps, so their positions at the start
+    and end of the timed steps are the same arrays (keyed by a digest of them), and counting the
+    pairs of a 1e6-particle 3-D state takes seconds."""
+    counts: dict[tuple[int, bytes], int] = {}
+
+    def count(scene: Any, fields: dict[str, Any]) -> int:
+        key = (id(scene), hashlib.blake2b(np.ascontiguousarray(fields["position"]).tobytes(), digest_size=16).digest())
+        if key not in counts:
+            counts[key] = bench.current_interacting_pairs(scene, fields)
+        return counts[key]
+    return count
+
+
+def turn_costs(rec: dict[str, Any]) -> np.ndarray:
     """ns per fluid particle-step of each timed turn of a record (its ``copies`` simulations at once)."""
     per_step = np.asarray(rec["turn_wall_times"]) / np.asarray(rec["turn_steps"])
-    return 1e9 * per_step / (copies * rec["fluid_particles"])
+    return 1e9 * per_step / (rec["copies"] * rec["fluid_particles"])
 
 
-def turn_statistics(rec: dict[str, Any], copies: int) -> dict[str, float]:
+def turn_statistics(rec: dict[str, Any]) -> dict[str, float]:
     """The cost per fluid particle-step of each timed turn of a record (``turn_wall_times`` over
     ``turn_steps``): their median ``cost_ns_fluid_median``, and ``turn_spread``, their
     interquartile range over the median. A turn that another process's burst slowed counts once in
     the median, whatever its length, while the mean (``cost_ns_fluid``) takes all of its time."""
-    cost = turn_costs(rec, copies)
+    cost = turn_costs(rec)
     q25, q50, q75 = np.percentile(cost, [25, 50, 75])
     return {"cost_ns_fluid_median": float(q50), "turn_spread": float((q75 - q25) / q50), "turns": len(cost)}
 

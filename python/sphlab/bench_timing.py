@@ -133,14 +133,20 @@ class TimedVariant:
         fluid = sum(len(f.points) for f in self.scene.fluids)
         return {"particles": n, "fluid_particles": fluid, "threads": cores, "copies": copies,
                 "steps": done, "wall_time": wall, "phase_time": [after[p] - self.before[p] for p in PHASES],
-                "particle_steps_per_s": copies * n * done / wall, "cost_ns": 1e9 * wall / (copies * n * done),
-                "cost_ns_fluid": 1e9 * wall / (copies * fluid * done),
+                **_rates(n, fluid, copies, done, wall),
                 "peak_rss_per_particle": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0 / n,
                 "rss_increase_per_particle": self.rss / n, "integrator": self.scene.physics.integrator,
                 "load_1min": self.load, "cpu_share": self.cpu / (wall * cores), "reduced_thread_steps": reduced,
                 "max_speed": speed, "reference_speed": self.scene.physics.reference_velocity_value,
                 "turn_wall_times": list(self.turn_walls), "turn_steps": list(self.turn_steps),
                 "pairs_start": self.pairs_start, "pairs_end": pairs_end}
+
+
+def _rates(n: int, fluid: int, copies: int, steps: int, wall: float) -> dict[str, float]:
+    """Throughput and cost per (fluid) particle-step of ``copies`` simulations of ``n`` particles
+    (``fluid`` of them fluid) that took ``steps`` steps each in ``wall`` seconds."""
+    return {"particle_steps_per_s": copies * n * steps / wall, "cost_ns": 1e9 * wall / (copies * n * steps),
+            "cost_ns_fluid": 1e9 * wall / (copies * fluid * steps)}
 
 
 def pool_records(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
@@ -156,8 +162,7 @@ def pool_records(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
     done, wall = sum(r["steps"] for r in records), sum(r["wall_time"] for r in records)
     return {**first, "steps": done, "wall_time": wall,
             "phase_time": [sum(p) for p in zip(*(r["phase_time"] for r in records))],
-            "particle_steps_per_s": copies * n * done / wall, "cost_ns": 1e9 * wall / (copies * n * done),
-            "cost_ns_fluid": 1e9 * wall / (copies * fluid * done),
+            **_rates(n, fluid, copies, done, wall),
             "peak_rss_per_particle": max(r["peak_rss_per_particle"] for r in records),
             "rss_increase_per_particle": float(np.mean([r["rss_increase_per_particle"] for r in records])),
             "cpu_share": sum(r["cpu_share"] * r["wall_time"] for r in records) / wall,
