@@ -209,6 +209,15 @@ def test_pair_counter_counts_each_state_once(monkeypatch):
     assert count(a, {"position": np.ones((5, 2))}) == 5 and len(calls) == 3
 
 
+def test_replicas_take_their_turns_spread_over_the_round():
+    """A round takes every run's first replica, then every run's second, ...: a small size's copies
+    are spread over the round, and every replica comes once."""
+    runs = {"small/t1": ["s1/r0", "s1/r1", "s1/r2"], "small/t2": ["s2/r0", "s2/r1", "s2/r2"], "large/t1": ["l1/r0"]}
+    order = bench_scaling.interleaved(runs)
+    assert order == ["s1/r0", "s2/r0", "l1/r0", "s1/r1", "s2/r1", "s1/r2", "s2/r2"]
+    assert bench_scaling.interleaved({}) == []
+
+
 def test_timed_turns_add_up_to_the_record():
     """Each timed ``advance`` of a variant is a turn: their walls and steps add up to the record's."""
     from sphlab import scenes

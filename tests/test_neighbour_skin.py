@@ -19,9 +19,9 @@ from sphlab.engine import build_simulation
 from sphlab.errors import SceneError
 
 
-def skin_of(lower, upper, periodic, support: float, skin: float) -> float:
+def skin_of(lower, upper, periodic, support: float, skin: float, cells: bool = False) -> float:
     fn = _engine.neighbour_grid_skin_2d if len(lower) == 2 else _engine.neighbour_grid_skin_3d
-    return fn(np.asarray(lower, float), np.asarray(upper, float), list(periodic), float(support), float(skin))
+    return fn(np.asarray(lower, float), np.asarray(upper, float), list(periodic), float(support), float(skin), cells)
 
 
 # probes; the gather loop; the half stencil of the cells; the half-pair loop (its list of candidates)
@@ -146,8 +146,28 @@ def test_grid_skin_on_short_axes() -> None:
     assert skin_of((0.0, 0.0), (3 * s, 1.0), (True, False), s, 0.2 * s) == 0.0
     # A non-periodic axis two cells long is searched whole from either cell: it does not limit.
     assert skin_of((0.0, 0.0), (1.0, 0.2), (False, False), s, 0.2 * s) >= 0.2 * s
-    # No skin asked for: what the rounding of extent / support down to whole cells leaves (7 cells of 1/7).
-    assert skin_of((0.0, 0.0), (1.0, 1.0), (False, False), s, 0.0) == pytest.approx(1 / 7 - s, rel=1e-6)
+    # No skin asked for: the cells still have what the rounding of extent / support down to whole
+    # cells leaves (7 cells of 1/7), but the searches use none of it.
+    assert skin_of((0.0, 0.0), (1.0, 1.0), (False, False), s, 0.0, cells=True) == pytest.approx(1 / 7 - s, rel=1e-6)
+    assert skin_of((0.0, 0.0), (1.0, 1.0), (False, False), s, 0.0) == 0.0
+
+
+@pytest.mark.parametrize("periodic", [(False, False, False), (True, True, True)])
+def test_searches_use_the_skin_asked_for_where_the_cells_leave_more(periodic) -> None:
+    """The periodic 3-D Taylor-Green box of 22 spacings (support 3 dx) takes 6 cells of 1.22
+    supports for a skin of 0.05: the searches, the candidate lists and the sorting reach 0.05."""
+    support = 3.0 / 22
+    lower, upper = np.zeros(3), np.ones(3)
+    assert skin_of(lower, upper, periodic, support, 0.05 * support, cells=True) == pytest.approx(0.2222 * support, rel=1e-3)
+    assert skin_of(lower, upper, periodic, support, 0.05 * support) == pytest.approx(0.05 * support, rel=1e-12)
+    # Two points 1.1 supports apart at the sort are no candidates (they would be, listed out to
+    # the cells' 1.22), so a move beyond the half skin that brings them within the support loses
+    # them (the engine sorts before that).
+    points = np.array([[0.5, 0.5, 0.5], [0.5 + 1.1 * support, 0.5, 0.5]])
+    moved = points + np.array([[0.06 * support, 0, 0], [-0.06 * support, 0, 0]])
+    assert np.linalg.norm(moved[1] - moved[0]) < support
+    assert moved_pairs(points, moved, lower, upper, periodic, support, 0.05 * support, "listed") == set()
+    assert moved_pairs(moved, moved, lower, upper, periodic, support, 0.05 * support, "listed") == {(0, 1)}
 
 
 def _dambreak(skin: float | None, integrator: str, tight: bool):

@@ -125,8 +125,9 @@ py::tuple mirror_pairs(const PointArray& points, const Vec<Dim>& lower, const Ve
 
 template <int Dim>
 Real grid_skin(const Vec<Dim>& lower, const Vec<Dim>& upper, const std::array<bool, Dim>& periodic, Real support,
-               Real skin) {
-    return Grid<Dim>::make(lower, upper, periodic, support, skin).skin();
+               Real skin, bool cells) {
+    const Grid<Dim> grid = Grid<Dim>::make(lower, upper, periodic, support, skin);
+    return cells ? grid.cell_skin() : grid.skin();
 }
 
 #if !SPHLAB_CELL_INDEX_ONLY
@@ -206,12 +207,13 @@ void bind_neighbours(py::module_& m) {
           py::arg("periodic"), py::arg("support"), py::arg("axis"), py::arg("side"), py::arg("skin") = 0.0,
           py::arg("moved") = py::none(), mirror_doc);
 #endif
-    const char* skin_doc = "The skin the cells of Grid::make(..., support, skin) give (how far a search reaches "
-                           "beyond the support; a point may move half of it before the next sort).";
+    const char* skin_doc = "The skin the searches of Grid::make(..., support, skin) use (how far a search reaches "
+                           "beyond the support; a point may move half of it before the next sort): the skin asked "
+                           "for, or less where the cells give less; cells=True: the skin the cells give.";
     m.def("neighbour_grid_skin_2d", &grid_skin<2>, py::arg("lower"), py::arg("upper"), py::arg("periodic"),
-          py::arg("support"), py::arg("skin"), skin_doc);
+          py::arg("support"), py::arg("skin"), py::arg("cells") = false, skin_doc);
     m.def("neighbour_grid_skin_3d", &grid_skin<3>, py::arg("lower"), py::arg("upper"), py::arg("periodic"),
-          py::arg("support"), py::arg("skin"), skin_doc);
+          py::arg("support"), py::arg("skin"), py::arg("cells") = false, skin_doc);
 #if !SPHLAB_CELL_INDEX_ONLY
     m.def("half_stencil_colouring_2d", &colouring<2>, py::arg("points"), py::arg("lower"), py::arg("upper"),
           py::arg("periodic"), py::arg("support"),

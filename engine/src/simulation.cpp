@@ -403,7 +403,8 @@ void Simulation<Dim>::sort_particles(bool within_step) {
 // While no particle may have moved half the skin since the last sort (the sum of the steps'
 // largest moves bounds that), the cell list still finds every pair within the support (Grid::skin).
 // Open boundaries' buffers move as any particle and change kind in place (the half-pair list keeps
-// their pairs for that); only a creation or deletion forces a sort. neighbour_skin = 0 sorts every step.
+// their pairs for that); only a creation or deletion forces a sort. neighbour_skin = 0 sorts every step,
+// and before the symplectic corrector's pass (symplectic_step).
 template <int Dim>
 bool Simulation<Dim>::sort_due() const {
     return sorts_every_step() || count_changed_since_sort_ || !(moved_since_sort_ < 0.5 * cells_.skin());
@@ -524,9 +525,9 @@ typename Simulation<Dim>::StepCheck Simulation<Dim>::symplectic_step(Real dt) {
             d2 = std::max(d2, (a.position[i] - a.position_start[i]).squaredNorm());
         }
     }
-    if (!sorts_every_step()) {
+    {
         // The corrector's pass sees the predicted positions: sort again first if they may have
-        // left the skin.
+        // left the skin (with no skin, whenever a particle moved: a pass then needs a fresh sort).
         const Real moved = std::sqrt(d2);
         if (!(moved_since_sort_ + moved < 0.5 * cells_.skin())) {
             sort_particles(true);

@@ -149,7 +149,8 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d
                 for replica in runs[key]:
                     variants[replica] = (scene, t, copies)
         idle = wait_idle(max(threads) - 0.3, wait)
-        timed = bench.time_side_by_side(variants, steps, rounds, pair_counter())
+        order = interleaved(runs)  # each round takes the variants' turns in this order
+        timed = bench.time_side_by_side({key: variants[key] for key in order}, steps, rounds, pair_counter())
         for key, replica_keys in runs.items():
             rec = pool_records([timed[r] for r in replica_keys])
             copies = rec["copies"]
@@ -164,6 +165,17 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d
                             "replicas": len(replica_keys), "cost_ns_pair": stats["cost_ns_fluid_median"] * rec["fluid_particles"] / pairs,
                             "max_speed_ratio": rec["max_speed"] / rec["reference_speed"], **stats})
     return records
+
+
+def interleaved(runs: dict[str, list[str]]) -> list[str]:
+    """The replicas of every run (run key -> its replicas' keys) in the order a round takes their
+    turns: each run's first replica, then each run's second, and so on, so that a small size's
+    copies spread over the whole round. (Until 2026-12-25 a run's copies took their turns in one
+    stretch of each round, so a slow phase of the host a few seconds long could cover half of a
+    small size's turns in most rounds and move its median turn: the dam break's 1e4 point on one
+    thread had a median turn of 283 ns against a mean of 242 in a loaded run.)"""
+    most = max((len(keys) for keys in runs.values()), default=0)
+    return [keys[k] for k in range(most) for keys in runs.values() if k < len(keys)]
 
 
 def pair_counter() -> Callable[[Any, dict[str, Any]], int]:

@@ -270,10 +270,12 @@ class Physics:
     # symplectic scheme's 0.125 h^2/nu (engine/include/sphlab/solver/time_step.hpp).
     verlet_correction_interval: int = 10
     courant: float = 0.2
-    # Neighbour-search cells of 2h (1 + skin); the particles are sorted by cell again only once one
-    # may have moved half the skin since the last sort, instead of every step (results change at
-    # round-off only: the same pairs, summed in another order). Open boundaries also sort at each
-    # step that creates or deletes a particle. None: 0.1 in 2-D, 0.05 in 3-D; 0 sorts every step.
+    # Neighbour-search cells of at least 2h (1 + skin), candidate pairs listed out to 2h (1 + skin)
+    # (the cells' whole count may leave them longer; the searches still reach only the skin asked
+    # for); the particles are sorted by cell again only once one may have moved half the skin since
+    # the last sort, instead of every step (results change at round-off only: the same pairs, summed
+    # in another order). Open boundaries also sort at each step that creates or deletes a particle.
+    # None: 0.1 in 2-D, 0.05 in 3-D; 0 sorts before every pass (both of a symplectic step).
     neighbour_skin: float | None = None
     dt_min: float = 1e-8
     max_density_deviation: float = 0.3

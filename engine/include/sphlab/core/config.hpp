@@ -58,8 +58,9 @@ struct SimConfig {
     Real dt_min = 1e-9;   // a step below this stops the run
     Real dt_max = 1e30;
 
-    // Neighbour search: cells of 2h (1 + neighbour_skin); the particles are sorted by cell again
-    // once one may have moved half the skin (see Physics.neighbour_skin). 0 with open boundaries.
+    // Neighbour search: cells of at least 2h (1 + neighbour_skin), searches out to 2h (1 +
+    // neighbour_skin); the particles are sorted by cell again once one may have moved half the skin
+    // (see Physics.neighbour_skin). 0: sorted before every pass.
     Real neighbour_skin = 0.0;
 
     // Blow-up detection.

@@ -50,6 +50,7 @@ struct Grid {
     std::array<bool, Dim> periodic{};
     std::array<int, Dim> cells{};
     Real support = 1.0;  // the search radius
+    Real skin_asked = 0.0;  // the skin make() was asked for (the cells may leave more)
 
     // skin: how much longer than the support the stencil's reach should be (cells of
     // (support + skin) / R); 0 for cells of the support.
@@ -61,6 +62,7 @@ struct Grid {
         g.extent = upper - lower;
         g.periodic = periodic;
         g.support = support;
+        g.skin_asked = skin;
         if (!(support > 0.0)) throw std::invalid_argument("kernel support must be positive");
         if (!(skin >= 0.0 && std::isfinite(skin))) throw std::invalid_argument("cell skin must be non-negative");
         for (int a = 0; a < Dim; ++a) {
@@ -81,12 +83,21 @@ struct Grid {
         return g;
     }
 
+    // The skin the searches use: the skin asked for, or less where the cells give less (0 where a
+    // periodic axis had to be cut into cells of the support). A search around the cell a point was
+    // sorted into finds every neighbour within the support as long as neither has moved by half of
+    // it since the sort, and the candidate lists hold the points within the support plus it.
+    // The cells' whole count along an axis usually leaves them longer than asked: in a small box
+    // by much (a periodic 3-D box of 22 spacings, h = 1.5 dx, gets 6 cells of 1.22 supports for a
+    // skin of 0.05), and listing candidates out to what the cells give cost the 1e5-particle 3-D
+    // Taylor-Green vortex 8.5 % more per step at a skin of 0.22 than at 0.05 (docs/performance.md,
+    // "Session 30"), so the extra length serves no search.
+    Real skin() const { return std::min(cell_skin(), skin_asked); }
+
     // The skin the cells give: how much longer than the support the stencil reaches along every
     // axis (R cell edges minus the support; an axis whose stencil spans all its cells from any
-    // cell, non-periodic and at most R + 1 cells long, has no limit). A search around the cell a
-    // point was sorted into finds every neighbour within the support as long as neither has moved
-    // by half of it since the sort. 0 where a periodic axis had to be cut into cells of the support.
-    Real skin() const {
+    // cell, non-periodic and at most R + 1 cells long, has no limit).
+    Real cell_skin() const {
         Real s = std::numeric_limits<Real>::infinity();
         for (int a = 0; a < Dim; ++a)
             if (periodic[a] || cells[a] > cells_per_support + 1)
