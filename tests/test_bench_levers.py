@@ -55,6 +55,10 @@ def test_timed_scenes_are_a_dam_break_taylor_green_or_a_study_smoke_scene():
     tg = timed_scene({"scene": "taylor_green", "size": 400})  # wall-free: 20 x 20 fluid particles, periodic
     assert not tg.walls and sum(len(f.points) for f in tg.fluids) == 400 and all(tg.domain.periodic)
     assert tg.physics.integrator == "verlet"
+    tg3 = timed_scene({"scene": "taylor_green_3d", "size": 1000})  # 10^3, periodic on every axis
+    assert tg3.dimension == 3 and not tg3.walls and len(tg3.fluids[0].points) == 1000 and all(tg3.domain.periodic)
+    tank = timed_scene({"scene": "still_water_3d", "size": 1e4})  # the scaling benchmark's 9 477-particle tank
+    assert tank.dimension == 3 and sum(len(w.points) for w in tank.walls) + len(tank.fluids[0].points) == 9477
     with pytest.raises(ValueError, match="square_jet"):
         timed_scene({"scene": "round_jet"})
 

@@ -136,6 +136,10 @@ VARIANTS: dict[str, Variant] = {
                                                 "through raw pointers copied per thread (commit 9ac639b): through ps_, "
                                                 "the compiler reloads each vector's data pointer after every store",
                                            commit="9ac639b"),
+    "skin_from_cells": Variant("i", "the engine before the searches kept to the skin asked for (commit f92e1ee): the "
+                                    "candidate lists reached, and the sorting waited for, the skin the cells' whole "
+                                    "count leaves (0.22 of the support for 0.05 in the 1e4 periodic 3-D Taylor-Green "
+                                    "box, 0.12 in the 1e4 3-D tank)", commit="f92e1ee"),
     "shift_every_candidate": Variant("i", "a periodic scene's points all read their candidates' minimum-image "
                                           "shifts (a byte and a table lookup per candidate), as before the per-point "
                                           "flag that skips them where no candidate lies across a periodic face",

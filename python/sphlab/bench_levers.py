@@ -40,7 +40,7 @@ from typing import Any, Sequence
 
 from sphlab.bench_lever_variants import NOT_TRIED, VARIANTS, Variant
 from sphlab.bench_load import busy_core, parse_duty
-from sphlab.bench_processes import STUDY_SCENES, load_engine, side_by_side_runs, timed_scene, with_physics
+from sphlab.bench_processes import SCALING_SCENES, STUDY_SCENES, load_engine, side_by_side_runs, timed_scene, with_physics
 
 # The source tree the variants are built from: the working directory (make runs in the checkout),
 # else the tree this file lies in when imported from a checkout.
@@ -274,8 +274,8 @@ def markdown(report: dict[str, Any]) -> str:
               "Verlet, full physics unless stated; " if report.get("scene", "dambreak") == "dambreak" else
               f"Scene: the matched DualSPHysics dam break of `sphlab.bench` (CaseDambreakVal2D, dp = 5 mm), N = "
               f"{report['particles']}; " if report["scene"] == "dualsphysics" else
-              f"Scene: the periodic Taylor-Green vortex of `sphlab.bench_scaling` (Verlet), N = {report['particles']}; "
-              if report["scene"] == "taylor_green" else
+              f"Scene: `{SCALING_SCENES[report['scene']]}` of `sphlab.bench_scaling` (Verlet), N = {report['particles']}; "
+              if report["scene"] in SCALING_SCENES else
               f"Scene: `{report['scene']}`, the {(STUDY_SCENES[report['scene']][2:] or ('smoke',))[0]} preset's scene "
               f"of the study {STUDY_SCENES[report['scene']][0]} {STUDY_SCENES[report['scene']][1]}, N = {report['particles']} "
               "at the start; ") + (
@@ -468,11 +468,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help=f"comma-separated, default all: {','.join(VARIANTS)} (default is always included)")
     ap.add_argument("--source", default=ROOT, type=Path, help="source tree to build the variants from")
     ap.add_argument("--scratch", default=SCRATCH, type=Path)
-    ap.add_argument("--scene", default="dambreak", choices=("dambreak", "dualsphysics", "taylor_green", *STUDY_SCENES),
-                    help="the timed scene: the dam break (default; --dim, --size), the periodic Taylor-Green vortex "
-                         "of the scaling benchmark (--size; no walls) or a study's smoke scene "
-                         "(sphlab.bench_processes.STUDY_SCENES; use with --no-accuracy)")
-    ap.add_argument("--size", type=float, default=1e5, help="dam-break (or Taylor-Green) particles (default 1e5)")
+    ap.add_argument("--scene", default="dambreak", choices=("dambreak", "dualsphysics", *SCALING_SCENES, *STUDY_SCENES),
+                    help="the timed scene: the dam break (default; --dim, --size), a scene of the scaling benchmark "
+                         "(--size: taylor_green, periodic 2-D, no walls; taylor_green_3d; still_water_3d, a tank) or a "
+                         "study's smoke scene (sphlab.bench_processes.STUDY_SCENES); use the 3-D and study scenes with "
+                         "--no-accuracy")
+    ap.add_argument("--size", type=float, default=1e5, help="dam-break (or scaling scene) particles (default 1e5)")
     ap.add_argument("--dim", type=int, choices=(2, 3), default=2,
                     help="the 2-D dam break (default) or the 3-D one of sphlab.bench (full physics only)")
     ap.add_argument("--steps", type=int, default=150, help="timed steps (default 150)")

@@ -55,10 +55,16 @@ STUDY_SCENES = {
 }
 
 
+# Timing-spec scene -> sphlab.bench_scaling.scene_for's name: the periodic 2-D Taylor-Green vortex (no
+# walls), the periodic 3-D one, the 3-D still-water tank.
+SCALING_SCENES = {"taylor_green": "taylor_green_2d", "taylor_green_3d": "taylor_green_3d",
+                  "still_water_3d": "still_water_3d"}
+
+
 def timed_scene(spec: dict[str, Any]) -> Any:
     """The scene a timing spec names: ``spec["scene"]`` from :data:`STUDY_SCENES`, else the dam break
     of :mod:`sphlab.bench` (``dim``, ``resolution``, ``inviscid``), its matched DualSPHysics dam break
-    (``"dualsphysics"``) or the periodic Taylor-Green vortex (``"taylor_green"``, ``size``), with
+    (``"dualsphysics"``) or a scaling-benchmark scene (:data:`SCALING_SCENES`, ``size``), with
     ``physics`` replaced."""
     from sphlab import bench, bench_dualsphysics, study
 
@@ -69,13 +75,13 @@ def timed_scene(spec: dict[str, Any]) -> Any:
         scene = mod.build(study.parameters(mod, preset[0] if preset else "smoke", overrides))
     elif name == "dualsphysics":  # the matched DualSPHysics dam break of the issue's target (82 001 particles)
         scene = bench_dualsphysics.dualsphysics_scene()
-    elif name == "taylor_green":  # periodic, every particle fluid: the scaling benchmark's, about spec["size"] particles
+    elif name in SCALING_SCENES:  # the scaling benchmark's scenes, about spec["size"] particles
         from sphlab.bench_scaling import scene_for
 
-        scene = scene_for("taylor_green_2d", spec.get("size", 1e4))
+        scene = scene_for(SCALING_SCENES[name], spec.get("size", 1e4))
     elif name != "dambreak":
-        raise ValueError(f"scene {name!r}: expected 'dambreak', 'dualsphysics', 'taylor_green' or one of "
-                         f"{sorted(STUDY_SCENES)}")
+        raise ValueError(f"scene {name!r}: expected 'dambreak', 'dualsphysics', one of {sorted(SCALING_SCENES)} or "
+                         f"one of {sorted(STUDY_SCENES)}")
     elif spec.get("dim", 2) == 3:
         scene = bench.dambreak_3d_scene(spec["resolution"], "verlet")
     else:
