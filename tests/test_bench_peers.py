@@ -228,15 +228,21 @@ def test_timed_turns_add_up_to_the_record():
     rec = timed.record()
     assert rec["turn_steps"] == [3, 2, 4] and rec["steps"] == 9
     assert sum(rec["turn_wall_times"]) == pytest.approx(rec["wall_time"], rel=1e-12)
-    # replicas of a run pooled: sums of steps and walls, the turns of both, the costs over the sums
+    # replicas of a run pooled: sums of steps and walls, their turns added round by round, the
+    # costs over the sums
     other = TimedVariant(scenes.taylor_green(12, end_time=1.0), 1, 1, 1)
-    other.advance(5)
+    for k in (5, 1, 1):
+        other.advance(k)
     second = other.record()
     pooled = pool_records([rec, second])
-    assert pooled["steps"] == 14 and pooled["turn_steps"] == [3, 2, 4, 5]
+    assert pooled["steps"] == 16 and pooled["turn_steps"] == [8, 3, 5]
+    np.testing.assert_allclose(pooled["turn_wall_times"], np.add(rec["turn_wall_times"], second["turn_wall_times"]),
+                               rtol=1e-12)
     assert pooled["wall_time"] == pytest.approx(rec["wall_time"] + second["wall_time"], rel=1e-12)
-    assert pooled["cost_ns"] == pytest.approx(1e9 * pooled["wall_time"] / (144 * 14), rel=1e-12)
+    assert pooled["cost_ns"] == pytest.approx(1e9 * pooled["wall_time"] / (144 * 16), rel=1e-12)
     assert pool_records([rec]) == rec
+    with pytest.raises(ValueError, match="same rounds"):
+        pool_records([rec, {**second, "turn_steps": [5], "turn_wall_times": [1.0]}])
     with pytest.raises(ValueError, match="one scene size"):
         pool_records([rec, {**second, "particles": 100}])
 

@@ -23,7 +23,12 @@ start and the end of the timed steps, and the cost per interacting pair is given
 (information). The sizes of a series take turns (ROUNDS side-by-side rounds), and the verdict's
 cost of a size is the median of its turns' costs: the host's slow phases (turns 1.5-2x dearer for
 seconds at a time) land on whichever sizes' turns they meet; the mean is reported beside it, and
-each size's spread of turns. Beside each size's multi-thread run, as many 1-thread copies of it at
+each size's spread of turns. A small size's copies take their turns spread over each round, and
+their turns of a round count as one (:func:`sphlab.bench_timing.pool_records`): the host's speed
+also flickers by up to 1.7x in spells of milliseconds, so a 10 ms turn of one copy is either fast
+or slow, and the median of such turns could land in either mode (a 1e4 dam break's 128 one-copy
+turns were 160-180 or 270-300 ns, 2026-12-25), while a turn of 0.2-1.5 s, as every size's pooled
+turn now is, averages the flicker alike at every size. Beside each size's multi-thread run, as many 1-thread copies of it at
 once (the machine's ceiling for that size: a shared host gives memory-bound large sizes more of a
 second core than compute-bound small ones), and each multi-thread run's speed-up as a fraction of
 it (``--no-ceiling`` skips them). And the shared-machine check: a 2-thread run with the other
@@ -170,10 +175,8 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d
 def interleaved(runs: dict[str, list[str]]) -> list[str]:
     """The replicas of every run (run key -> its replicas' keys) in the order a round takes their
     turns: each run's first replica, then each run's second, and so on, so that a small size's
-    copies spread over the whole round. (Until 2026-12-25 a run's copies took their turns in one
-    stretch of each round, so a slow phase of the host a few seconds long could cover half of a
-    small size's turns in most rounds and move its median turn: the dam break's 1e4 point on one
-    thread had a median turn of 283 ns against a mean of 242 in a loaded run.)"""
+    copies spread over the whole round, and their pooled turn of the round samples the host over
+    all of it. (Until 2026-12-25 a run's copies took their turns in one stretch of each round.)"""
     most = max((len(keys) for keys in runs.values()), default=0)
     return [keys[k] for k in range(most) for keys in runs.values() if k < len(keys)]
 

@@ -151,13 +151,19 @@ def _rates(n: int, fluid: int, copies: int, steps: int, wall: float) -> dict[str
 
 def pool_records(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """One record of several timed runs of one scene, threads and copies (:meth:`TimedVariant.record`'s
-    fields): their steps, wall, phase and CPU times added, their turns in one list, the costs over
-    the sums, the fastest particle of any; one record comes back as it is."""
+    fields), timed in the same rounds: their steps, wall, phase and CPU times added, the costs over
+    the sums, the fastest particle of any, and their turns added round by round (turn k of the
+    pool is turn k of every run), so that a pooled small size has as many turns as a large size
+    has, each about as long: this host's speed flickers by up to 1.7x in spells of milliseconds
+    to seconds, so a turn of 10 ms is either fast or slow where one of a second averages them
+    (docs/performance.md, "Session 30"). One record comes back as it is."""
     if len(records) == 1:
         return dict(records[0])
     first = records[0]
     if len({(r["particles"], r["threads"], r["copies"]) for r in records}) != 1:
         raise ValueError("pool_records: the runs must be of one scene size, thread count and copies")
+    if len({len(r["turn_steps"]) for r in records}) != 1:
+        raise ValueError("pool_records: the runs must have taken their turns in the same rounds (as many turns each)")
     n, fluid, copies = first["particles"], first["fluid_particles"], first["copies"]
     done, wall = sum(r["steps"] for r in records), sum(r["wall_time"] for r in records)
     return {**first, "steps": done, "wall_time": wall,
@@ -168,8 +174,8 @@ def pool_records(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
             "cpu_share": sum(r["cpu_share"] * r["wall_time"] for r in records) / wall,
             "reduced_thread_steps": sum(r["reduced_thread_steps"] for r in records),
             "max_speed": max(r["max_speed"] for r in records),
-            "turn_wall_times": [w for r in records for w in r["turn_wall_times"]],
-            "turn_steps": [k for r in records for k in r["turn_steps"]]}
+            "turn_wall_times": [sum(w) for w in zip(*(r["turn_wall_times"] for r in records))],
+            "turn_steps": [sum(k) for k in zip(*(r["turn_steps"] for r in records))]}
 
 
 def time_case(scene: Scene, threads: int, steps: int, warmup: int, copies: int = 1) -> dict[str, Any]:
