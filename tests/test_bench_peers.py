@@ -209,6 +209,19 @@ def test_pair_counter_counts_each_state_once(monkeypatch):
     assert count(a, {"position": np.ones((5, 2))}) == 5 and len(calls) == 3
 
 
+def test_active_particles_are_the_fluid_and_the_walls_within_its_reach():
+    """bench.active_particles against a brute-force count: the fluid particles, and each wall
+    particle with a fluid particle within 2h (the tank's outer wall layers and its walls above the
+    water have none)."""
+    from scipy.spatial import cKDTree
+    scene = bench_scaling.scene_for("still_water_3d", 2e3)
+    fluid = np.concatenate([f.points for f in scene.fluids])
+    walls = np.concatenate([w.points for w in scene.walls])
+    near = cKDTree(fluid).query(walls, distance_upper_bound=2 * scene.smoothing_length)[0] < 2 * scene.smoothing_length
+    assert 0 < near.sum() < len(walls)
+    assert bench_scaling.bench.active_particles(scene) == len(fluid) + int(near.sum())
+
+
 def test_replicas_take_their_turns_spread_over_the_round():
     """A round takes every run's first replica, then every run's second, ...: a small size's copies
     are spread over the round, and every replica comes once."""

@@ -156,6 +156,15 @@ def mean_neighbours(scene: Scene) -> tuple[float, float]:
     return float(fluid), float(2.0 * len(i) / n + 1.0)
 
 
+def active_particles(scene: Scene) -> int:
+    """The particles the step does work for, at the initial positions: every fluid particle, and
+    each wall or body particle with a fluid particle within 2h (the others have no pair to
+    evaluate and skip their neighbour scan)."""
+    i, j, nf, _ = _initial_pairs(scene)
+    near = np.concatenate([j[i < nf], i[j < nf]])  # the other end of each pair with a fluid end
+    return nf + int(np.count_nonzero(np.unique(near) >= nf))
+
+
 def interacting_pairs(scene: Scene) -> int:
     """The pairs the half-pair pass evaluates at the initial positions: those within 2h with at
     least one fluid end (two walls or bodies never interact)."""

@@ -20,7 +20,10 @@ resolution. The Taylor-Green lattice's 12.0 pairs per particle within 2h become 
 and 13.5-14.0 by t = 0.05-0.1, at any resolution; timed at the same t = 0.1, its 1e4, 1e5 and 3e5
 runs cost 528 / 554 / 531 ns per particle-step. So the pairs the step evaluates are counted at the
 start and the end of the timed steps, and the cost per interacting pair is given beside
-(information). The sizes of a series take turns (ROUNDS side-by-side rounds), and the verdict's
+(information), as is the cost per active particle-step: the fluid particles and the walls with a
+fluid particle within 2h, those the step works for (a tank's walls out of the fluid's reach cost
+nothing; the 3-D tank has 1.67 active particles per fluid one at 1e4 and 1.10 at 1e6). The sizes
+of a series take turns (ROUNDS side-by-side rounds), and the verdict's
 cost of a size is the median of its turns' costs: the host's slow phases (turns 1.5-2x dearer for
 seconds at a time) land on whichever sizes' turns they meet; the mean is reported beside it, and
 each size's spread of turns. A small size's copies take their turns spread over each round, and
@@ -141,9 +144,10 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d
                         ("taylor_green_3d", sizes_tg_3d)):
         if not sizes:
             continue
-        variants, runs = {}, {}
+        variants, runs, active = {}, {}, {}
         for target in sizes:
             scene = scene_for(name, target)
+            working = bench.active_particles(scene)
             count = 1 if quick else replicas(sum(len(f.points) for f in scene.fluids)
                                              + sum(len(w.points) for w in scene.walls), steps, repeats)
             size_runs = [(f"{name}/N{target:.0e}/t{t}", t, 1) for t in threads]
@@ -151,6 +155,7 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d
                 size_runs.append((f"{name}/N{target:.0e}/copies{most}", 1, most))
             for key, t, copies in size_runs:
                 runs[key] = [f"{key}/r{k}" for k in range(count)]
+                active[key] = working
                 for replica in runs[key]:
                     variants[replica] = (scene, t, copies)
         idle = wait_idle(max(threads) - 0.3, wait)
@@ -168,6 +173,8 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d
             stats = turn_statistics(rec)
             records.append({**rec, "scene": name, "idle_cpus": idle, "copies": copies, "pairs": pairs,
                             "replicas": len(replica_keys), "cost_ns_pair": stats["cost_ns_fluid_median"] * rec["fluid_particles"] / pairs,
+                            "active_particles": active[key],
+                            "cost_ns_active": stats["cost_ns_fluid_median"] * rec["fluid_particles"] / active[key],
                             "max_speed_ratio": rec["max_speed"] / rec["reference_speed"], **stats})
     return records
 
@@ -423,6 +430,9 @@ PAIR_VARS = {"pairs": ("1", "pairs within 2h with a fluid end (those the pair pa
              "pairs_end": ("1", "pairs within 2h with a fluid end at the end of the timed steps"),
              "cost_ns_pair": ("ns", "median over the timed turns of the wall time per interacting pair and step (the "
                                     "pairs of the timed steps)"),
+             "active_particles": ("1", "fluid particles and the wall or body particles with a fluid particle within "
+                                       "2h, at the initial positions (bench.active_particles): those the step works for"),
+             "cost_ns_active": ("ns", "median over the timed turns of the wall time per active particle-step"),
              "max_speed_ratio": ("1", "largest particle speed at the end of the timed steps over the scene's reference "
                                       f"velocity (above {UNSTABLE_SPEED_RATIO:g}: the run went unstable, and its timing "
                                       "is not that of the scene)")}
@@ -450,7 +460,8 @@ POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OM
 
 def to_dataset(records: list[dict[str, Any]], speed_ups: list[dict[str, Any]], policies: list[dict[str, Any]],
                lin: dict[str, float], lin_fluid: dict[str, float], lin_median: dict[str, float],
-               make_up: dict[str, float], lin_pair: dict[str, float], attrs: dict[str, Any]) -> xr.Dataset:
+               make_up: dict[str, float], lin_pair: dict[str, float], attrs: dict[str, Any],
+               lin_active: dict[str, float] | None = None) -> xr.Dataset:
     """Scaling rows on ``case`` (the ceiling's copies too, ``copies`` > 1), with the multi-thread
     rows' speed-up, ceiling and fraction of it (:func:`thread_speed_ups`; NaN on other rows), policy
     rows on ``policy``, the O(N) ratios (per particle-step, per fluid particle-step as the mean and as the median
@@ -492,6 +503,11 @@ def to_dataset(records: list[dict[str, Any]], speed_ups: list[dict[str, Any]], p
         "units": "1", "long_name": "max/min ns per interacting pair and step (median of turns) over N (information: "
                                    "the pairs per particle move with the scene's make-up, the lattice's rounding at "
                                    "2h and the flow's deformation of the lattice)"})
+    if lin_active is not None:
+        ds["cost_active_max_over_min"] = ("series", np.array([lin_active[k] for k in lin]), {
+            "units": "1", "long_name": "max/min ns per active particle-step (median of turns) over N (information: "
+                                       "fluid particles and the walls within 2h of one, the particles the step works "
+                                       "for; the walled scenes' share of them moves with N)"})
     ds.attrs.update(attrs)
     return ds
 
@@ -589,6 +605,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     lin, lin_fluid, make_up = linearity(single), linearity(single, "cost_ns_fluid"), make_up_ratio(single)
     lin_median = linearity(single, "cost_ns_fluid_median")
     lin_pair = linearity(single, "cost_ns_pair")
+    lin_active = linearity(single, "cost_ns_active")
     policies = shared_machine(shared_size, bench.default_steps(int(shared_size), args.quick), 2, repeats, wait)
     end_load = os.getloadavg()
     options = {"sizes_2d": sizes_2d, "sizes_tg": sizes_tg, "sizes_3d": sizes_3d, "sizes_tg_3d": sizes_tg_3d,
@@ -598,17 +615,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         **bench.machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
         "integrator": "verlet", "benchmark": "sphlab cost per particle-step against N, threads and wait policy"})
     args.out.mkdir(parents=True, exist_ok=True)
-    write_dataset(to_dataset(records, ups, policies, lin, lin_fluid, lin_median, make_up, lin_pair, attrs),
+    write_dataset(to_dataset(records, ups, policies, lin, lin_fluid, lin_median, make_up, lin_pair, attrs, lin_active),
                   args.out / "bench_scaling.nc")
     plot(records, policies, args.out / "bench_scaling.png")
     print("\n| scene | N | fluid | threads | steps | ns/part-step | ns/fluid part-step | median of turns (spread) | "
-          "pairs/particle | ns/pair-step | Mpart-steps/s | load | idle CPUs before |\n"
-          "|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "pairs/particle | ns/pair-step | active particles | ns/active part-step | Mpart-steps/s | load | "
+          "idle CPUs before |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in single:
         print(f"| {r['scene']} | {r['particles']} | {r['fluid_particles']} | {r['threads']} | {r['steps']} | "
               f"{r['cost_ns']:.0f} | {r['cost_ns_fluid']:.0f} | {r['cost_ns_fluid_median']:.0f} "
               f"({r['turn_spread']:.2f}) | {r['pairs'] / r['particles']:.2f} | "
-              f"{r['cost_ns_pair']:.1f} | "
+              f"{r['cost_ns_pair']:.1f} | {r['active_particles']} | {r['cost_ns_active']:.0f} | "
               f"{r['particle_steps_per_s'] / 1e6:.2f} | {r['load_1min']:.2f} | {r['idle_cpus']:.2f} |")
     for r in unstable(records):
         print(f"WARNING: {r['scene']} N={r['particles']} threads={r['threads']} copies={r['copies']} ended with a "
@@ -620,7 +637,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     for series, ratio in lin.items():
         verdict = "PASS" if lin_median[series] <= 1 + O_N_TOLERANCE else "FAIL"
         print(f"  {series}: {ratio:.3f} (make-up {make_up[series]:.3f}) | {lin_fluid[series]:.3f} | "
-              f"{lin_median[series]:.3f} {verdict} (per interacting pair: {lin_pair[series]:.3f})")
+              f"{lin_median[series]:.3f} {verdict} (per interacting pair: {lin_pair[series]:.3f}; per active particle: "
+              f"{lin_active[series]:.3f})")
     if ups:
         print("\nSpeed-up over 1 thread per size, the machine's ceiling (1-thread copies at once) and the fraction of it:")
         for scene in dict.fromkeys(u["scene"] for u in ups):
