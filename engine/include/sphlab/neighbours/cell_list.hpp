@@ -89,9 +89,9 @@ struct Grid {
     // it since the sort, and the candidate lists hold the points within the support plus it.
     // The cells' whole count along an axis usually leaves them longer than asked: in a small box
     // by much (a periodic 3-D box of 22 spacings, h = 1.5 dx, gets 6 cells of 1.22 supports for a
-    // skin of 0.05), and listing candidates out to what the cells give cost the 1e5-particle 3-D
-    // Taylor-Green vortex 8.5 % more per step at a skin of 0.22 than at 0.05 (docs/performance.md,
-    // "Session 30"), so the extra length serves no search.
+    // skin of 0.05), and listing candidates out to what the cells give cost the 1e4-particle 3-D
+    // tank 6-25 % more per step in four side-by-side runs (docs/performance.md, "Session 30"), so
+    // the extra length serves no search.
     Real skin() const { return std::min(cell_skin(), skin_asked); }
 
     // The skin the cells give: how much longer than the support the stencil reaches along every
