@@ -412,7 +412,7 @@ bool Simulation<Dim>::sort_due() const {
 
 template <int Dim>
 bool Simulation<Dim>::sorts_every_step() const {
-    return config_.neighbour_skin == 0.0 || !(cells_.skin() > 0.0);
+    return !(cells_.skin() > 0.0);  // no skin asked for (Grid::skin keeps to it), or none the cells allow
 }
 
 template <int Dim>
@@ -525,14 +525,12 @@ typename Simulation<Dim>::StepCheck Simulation<Dim>::symplectic_step(Real dt) {
             d2 = std::max(d2, (a.position[i] - a.position_start[i]).squaredNorm());
         }
     }
-    {
-        // The corrector's pass sees the predicted positions: sort again first if they may have
-        // left the skin (with no skin, whenever a particle moved: a pass then needs a fresh sort).
-        const Real moved = std::sqrt(d2);
-        if (!(moved_since_sort_ + moved < 0.5 * cells_.skin())) {
-            sort_particles(true);
-            moved_since_sort_ = moved;  // |x_end - x_mid| <= |x_end - x_start| + |x_mid - x_start|
-        }
+    // The corrector's pass sees the predicted positions: sort again first if they may have left
+    // the skin (with no skin, whenever a particle moved: a pass then needs a fresh sort).
+    const Real moved = std::sqrt(d2);
+    if (!(moved_since_sort_ + moved < 0.5 * cells_.skin())) {
+        sort_particles(true);
+        moved_since_sort_ = moved;  // |x_end - x_mid| <= |x_end - x_start| + |x_mid - x_start|
     }
     interact();
     record_body_forces(time_ + half);

@@ -147,7 +147,7 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d
         variants, runs, active = {}, {}, {}
         for target in sizes:
             scene = scene_for(name, target)
-            working = bench.active_particles(scene)
+            n_active = bench.active_particles(scene)
             count = 1 if quick else replicas(sum(len(f.points) for f in scene.fluids)
                                              + sum(len(w.points) for w in scene.walls), steps, repeats)
             size_runs = [(f"{name}/N{target:.0e}/t{t}", t, 1) for t in threads]
@@ -155,7 +155,7 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d
                 size_runs.append((f"{name}/N{target:.0e}/copies{most}", 1, most))
             for key, t, copies in size_runs:
                 runs[key] = [f"{key}/r{k}" for k in range(count)]
-                active[key] = working
+                active[key] = n_active
                 for replica in runs[key]:
                     variants[replica] = (scene, t, copies)
         idle = wait_idle(max(threads) - 0.3, wait)
@@ -460,8 +460,8 @@ POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OM
 
 def to_dataset(records: list[dict[str, Any]], speed_ups: list[dict[str, Any]], policies: list[dict[str, Any]],
                lin: dict[str, float], lin_fluid: dict[str, float], lin_median: dict[str, float],
-               make_up: dict[str, float], lin_pair: dict[str, float], attrs: dict[str, Any],
-               lin_active: dict[str, float] | None = None) -> xr.Dataset:
+               make_up: dict[str, float], lin_pair: dict[str, float], lin_active: dict[str, float],
+               attrs: dict[str, Any]) -> xr.Dataset:
     """Scaling rows on ``case`` (the ceiling's copies too, ``copies`` > 1), with the multi-thread
     rows' speed-up, ceiling and fraction of it (:func:`thread_speed_ups`; NaN on other rows), policy
     rows on ``policy``, the O(N) ratios (per particle-step, per fluid particle-step as the mean and as the median
@@ -503,11 +503,10 @@ def to_dataset(records: list[dict[str, Any]], speed_ups: list[dict[str, Any]], p
         "units": "1", "long_name": "max/min ns per interacting pair and step (median of turns) over N (information: "
                                    "the pairs per particle move with the scene's make-up, the lattice's rounding at "
                                    "2h and the flow's deformation of the lattice)"})
-    if lin_active is not None:
-        ds["cost_active_max_over_min"] = ("series", np.array([lin_active[k] for k in lin]), {
-            "units": "1", "long_name": "max/min ns per active particle-step (median of turns) over N (information: "
-                                       "fluid particles and the walls within 2h of one, the particles the step works "
-                                       "for; the walled scenes' share of them moves with N)"})
+    ds["cost_active_max_over_min"] = ("series", np.array([lin_active[k] for k in lin]), {
+        "units": "1", "long_name": "max/min ns per active particle-step (median of turns) over N (information: "
+                                   "fluid particles and the walls within 2h of one, the particles the step works "
+                                   "for; the walled scenes' share of them moves with N)"})
     ds.attrs.update(attrs)
     return ds
 
@@ -615,7 +614,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         **bench.machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
         "integrator": "verlet", "benchmark": "sphlab cost per particle-step against N, threads and wait policy"})
     args.out.mkdir(parents=True, exist_ok=True)
-    write_dataset(to_dataset(records, ups, policies, lin, lin_fluid, lin_median, make_up, lin_pair, attrs, lin_active),
+    write_dataset(to_dataset(records, ups, policies, lin, lin_fluid, lin_median, make_up, lin_pair, lin_active, attrs),
                   args.out / "bench_scaling.nc")
     plot(records, policies, args.out / "bench_scaling.png")
     print("\n| scene | N | fluid | threads | steps | ns/part-step | ns/fluid part-step | median of turns (spread) | "
