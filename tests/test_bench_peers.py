@@ -106,19 +106,20 @@ def scaling_quick(tmp_path_factory):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         assert bench_scaling.main(["--out", str(out), "--quick", "--sizes-2d", "1e3,2e3", "--sizes-tg", "400",
-                                   "--sizes-3d", "1e3", "--sizes-tg3d", "1e3"]) == 0
+                                   "--sizes-3d", "1e3", "--sizes-layer", "1e3", "--sizes-tg3d", "1e3"]) == 0
     return out, read_dataset(out / "bench_scaling.nc")
 
 
 def test_scaling_quick_writes_complete_results(scaling_quick):
     out, ds = scaling_quick
     assert (out / "bench_scaling.png").stat().st_size > 0
-    assert set(ds["scene"].values) == {"dambreak_2d", "taylor_green_2d", "still_water_3d", "taylor_green_3d"}
+    assert set(ds["scene"].values) == {"dambreak_2d", "taylor_green_2d", "still_water_3d", "still_water_layer_3d",
+                                       "taylor_green_3d"}
     assert set(ds["threads"].values.tolist()) == {1, 2}
-    # 5 sizes at 1 and 2 threads, and each as 2 1-thread copies at once (the ceiling)
-    assert ds.sizes["case"] == 15 and (ds["cost_ns"] > 0).all() and (ds["steps"] >= 10).all()
+    # 6 sizes at 1 and 2 threads, and each as 2 1-thread copies at once (the ceiling)
+    assert ds.sizes["case"] == 18 and (ds["cost_ns"] > 0).all() and (ds["steps"] >= 10).all()
     copies = ds["copies"] > 1
-    assert int(copies.sum()) == 5 and (ds["threads"].where(copies, drop=True) == 2).all()
+    assert int(copies.sum()) == 6 and (ds["threads"].where(copies, drop=True) == 2).all()
     two = (ds["threads"] == 2) & ~copies
     for name in ("speed_up", "ceiling", "of_ceiling"):  # on the 2-thread rows only
         assert bool(np.isfinite(ds[name].where(two, drop=True)).all()) and bool(ds[name].where(~two, drop=True).isnull().all())
@@ -131,7 +132,8 @@ def test_scaling_quick_writes_complete_results(scaling_quick):
         assert float(ds["ceiling"].sel(case=case)) == pytest.approx(rate["copies"] / rate["one"], rel=1e-12)
         assert float(ds["of_ceiling"].sel(case=case)) == pytest.approx(rate["two"] / rate["copies"], rel=1e-12)
     assert set(ds["series"].values) == {f"{s}/t{t}" for s in ("dambreak_2d", "taylor_green_2d", "still_water_3d",
-                                                              "taylor_green_3d") for t in (1, 2)}
+                                                              "still_water_layer_3d", "taylor_green_3d")
+                                        for t in (1, 2)}
     assert (ds["cost_max_over_min"] >= 1).all() and (ds["cost_fluid_max_over_min"] >= 1).all()
     # the fluid-only cost counts fewer particles for the same wall time: equal only without walls
     walls = (ds["scene"] != "taylor_green_2d") & (ds["scene"] != "taylor_green_3d")
@@ -162,14 +164,21 @@ def test_scaling_quick_writes_complete_results(scaling_quick):
         cost = ds["cost_ns_pair"].where((ds["scene"] == scene) & (ds["threads"] == int(threads)) & ~copies, drop=True)
         assert float(ds["cost_pair_max_over_min"].sel(series=series)) == pytest.approx(float(cost.max() / cost.min()),
                                                                                         rel=1e-12)
-    # the verdict's cost: the median of each size's timed turns, whose walls add up to its wall time
+    # the median of each size's timed turns, whose walls add up to its wall time
     assert (ds["turns"] >= 1).all() and (ds["turn_spread"] >= 0).all() and (ds["cost_ns_fluid_median"] > 0).all()
+    # the verdict's cost: that median over the active particles (the fluid, and the walls within 2h of
+    # it), the fluid's cost where there are no walls
+    np.testing.assert_allclose(ds["cost_ns_active"], ds["cost_ns_fluid_median"] * ds["fluid_particles"]
+                               / ds["active_particles"], rtol=1e-12)
+    assert ((ds["active_particles"] >= ds["fluid_particles"]) & (ds["active_particles"] <= ds["particles"])).all()
+    assert (ds["active_particles"] == ds["particles"]).where(~walls, True).all()
     for series in ds["series"].values:
         scene, threads = series.split("/t")
-        cost = ds["cost_ns_fluid_median"].where((ds["scene"] == scene) & (ds["threads"] == int(threads)) & ~copies,
-                                                drop=True)
-        assert float(ds["cost_fluid_median_max_over_min"].sel(series=series)) == pytest.approx(
-            float(cost.max() / cost.min()), rel=1e-12)
+        rows = (ds["scene"] == scene) & (ds["threads"] == int(threads)) & ~copies
+        for ratio, cost in (("cost_fluid_median_max_over_min", "cost_ns_fluid_median"),
+                            ("cost_active_max_over_min", "cost_ns_active")):
+            values = ds[cost].where(rows, drop=True)
+            assert float(ds[ratio].sel(series=series)) == pytest.approx(float(values.max() / values.min()), rel=1e-12)
     # every timed run stayed sane: its fastest particle below the instability flag, and moving
     assert ((ds["max_speed_ratio"] > 0) & (ds["max_speed_ratio"] < bench_scaling.UNSTABLE_SPEED_RATIO)).all()
     for name in ("load_average_start", "cpu_model", "git_commit"):
@@ -220,6 +229,26 @@ def test_active_particles_are_the_fluid_and_the_walls_within_its_reach():
     near = cKDTree(fluid).query(walls, distance_upper_bound=2 * scene.smoothing_length)[0] < 2 * scene.smoothing_length
     assert 0 < near.sum() < len(walls)
     assert bench_scaling.bench.active_particles(scene) == len(fluid) + int(near.sum())
+
+
+def test_the_still_water_layer_has_one_make_up_at_every_size():
+    """The walled 3-D scaling scene: still water LAYER_DEPTH spacings deep over a floor, periodic
+    across, so that its fluid and its floor both grow as n^2. Its active particles and its
+    interacting pairs per fluid particle are then the same at every size, exactly (the floor's two
+    upper layers are within 2h = 2.6 dx of the fluid, the third is not); the tank's are not."""
+    bench = bench_scaling.bench
+    depth, layers = bench.LAYER_DEPTH, bench.LAYERS
+    per_fluid = []
+    for n in (12, 20):
+        scene = bench_scaling.scene_for("still_water_layer_3d", bench.still_water_layer_count(n))
+        nf, nw = len(scene.fluids[0].points), len(scene.walls[0].points)
+        assert (nf, nw) == (n * n * depth, n * n * layers) and scene.domain.periodic == (True, True, False)
+        assert bench.active_particles(scene) == nf + 2 * n * n
+        per_fluid.append(bench.interacting_pairs(scene) / nf)
+    assert per_fluid[0] == pytest.approx(per_fluid[1], rel=1e-12)
+    tanks = [bench_scaling.scene_for("still_water_3d", target) for target in (2e3, 2e4)]
+    share = [bench.active_particles(t) / len(t.fluids[0].points) for t in tanks]
+    assert share[0] > 1.2 * share[1]  # the tank's walls grow as n^2, its fluid as n^3
 
 
 def test_replicas_take_their_turns_spread_over_the_round():

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from sphlab import geometry
-from sphlab.bench import dambreak_3d_scene, still_water_scene
+from sphlab.bench import dambreak_3d_scene, still_water_layer_scene, still_water_scene
 from sphlab.bench_processes import timed_scene
 from sphlab.engine import build_simulation
 from sphlab.scene import ArtificialViscosity, Body, LaminarViscosity, Physics, Shifting, SPSViscosity
@@ -91,6 +91,7 @@ HALF_PAIR_SCENES = {
     "tank_with_body": (_tank_with_body, 0.02),
     "dambreak_3d": (lambda: dambreak_3d_scene(8, "verlet"), 0.05),
     "still_water_3d": (lambda: still_water_scene(12, "symplectic"), 0.02),
+    "still_water_layer_3d_periodic_walls": (lambda: still_water_layer_scene(10, "symplectic"), 0.02),
     "collapse_2d_symmetry_plane": (lambda: collapse_2d(True), 0.05),
     "collapse_3d_symmetry_plane_body": (_collapse_3d_artificial, 0.03),
     "hull_smoke_symmetry_plane": (lambda: hull.build(dict(hull.PRESETS["smoke"])), 0.1),

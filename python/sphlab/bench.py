@@ -102,6 +102,31 @@ def still_water_scene(n: int, integrator: str) -> Scene:
                  hydrostatic_surface=depth, parameters={"side_particles": n, "depth_particles": nz})
 
 
+# The still-water layer's depth in particle spacings: its floor's share does not change with N.
+LAYER_DEPTH = 16
+
+
+def still_water_layer_count(n: int) -> int:
+    """Total particles of :func:`still_water_layer_scene`: n x n columns of LAYER_DEPTH fluid over LAYERS floor."""
+    return n * n * (LAYER_DEPTH + LAYERS)
+
+
+def still_water_layer_scene(n: int, integrator: str) -> Scene:
+    """Still water LAYER_DEPTH dx deep over a floor, n x n dx and periodic across, initialised
+    hydrostatically. A walled 3-D scene whose make-up is the same at every n: its fluid and its
+    floor (every floor particle within 2h of the fluid) both grow as n^2, where a tank's walls
+    grow as n^2 and its fluid as n^3."""
+    dx = 0.01
+    side, depth = n * dx, LAYER_DEPTH * dx
+    pad = (LAYERS + 1) * dx
+    return Scene(name="still_water_layer_3d", particle_spacing=dx, smoothing_length_factor=H_FACTOR,
+                 domain=Domain((0.0, 0.0, -pad), (side, side, 1.25 * depth + pad), (True, True, False)),
+                 physics=Physics(sound_speed=SoundSpeed(math.sqrt(G * depth), 10.0), integrator=integrator),
+                 end_time=1.0, fluids=[Fluid(geometry.box((0, 0, 0), (side, side, depth), dx))],
+                 walls=[Wall(geometry.box((0, 0, -LAYERS * dx), (side, side, 0), dx))],
+                 hydrostatic_surface=depth, parameters={"side_particles": n, "depth_particles": LAYER_DEPTH})
+
+
 def ratio_text(x: float) -> str:
     """A ratio for the Markdown tables: two decimals, '-' where it is undefined (NaN)."""
     return "-" if math.isnan(x) else f"{x:.2f}"

@@ -56,9 +56,9 @@ STUDY_SCENES = {
 
 
 # Timing-spec scene -> sphlab.bench_scaling.scene_for's name: the periodic 2-D Taylor-Green vortex (no
-# walls), the periodic 3-D one, the 3-D still-water tank.
+# walls), the periodic 3-D one, the 3-D still-water tank and the still-water layer (periodic across).
 SCALING_SCENES = {"taylor_green": "taylor_green_2d", "taylor_green_3d": "taylor_green_3d",
-                  "still_water_3d": "still_water_3d"}
+                  "still_water_3d": "still_water_3d", "still_water_layer_3d": "still_water_layer_3d"}
 
 
 def timed_scene(spec: dict[str, Any]) -> Any:

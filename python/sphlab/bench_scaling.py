@@ -1,16 +1,23 @@
 """Engine scaling benchmark: ``python -m sphlab.bench_scaling --out DIR [--quick]``.
 
 Cost per particle-step against N (2-D dam break 1e4 ... 1e6, the periodic 2-D Taylor-Green
-vortex 1e4 ... 1e6, 3-D still water 1e4 ... 1e6, and on request the periodic 3-D Taylor-Green
-vortex, whose make-up, unlike the tank's, does not change with N) and against threads (1, 2), with the O(N)
-check (max/min cost per particle-step within 25 % per series; the sizes and thread counts of a
-series timed side by side). The cost is given per particle-step (every particle counted) and
-per fluid particle-step: the tanks' wall share falls with N (26 % of the dam break's particles
-at 1e4, 3 % at 1e6), and a wall particle with no fluid in reach skips its neighbour scan, so
-the first ratio also measures the scene's make-up (reported beside it as the ratio of fluid
-shares: what an engine with a flat cost per fluid particle-step and free idle walls would show,
-1.31 for the dam break from 1e4 to 1e6, beyond 25 % by itself), and the O(N) verdict is on the
-cost per fluid particle-step; the wall-free Taylor-Green series has one cost. Every size is timed
+vortex 1e4 ... 1e6, the 3-D still-water tank 1e4 ... 1e6, the 3-D still-water layer over a
+floor, periodic across, 1e4 ... 1e6, and on request the periodic 3-D Taylor-Green vortex) and
+against threads (1, 2), with the O(N) check (max/min cost within 25 % per series; the sizes and
+thread counts of a series timed side by side). The cost is given per particle-step (every
+particle counted), per fluid particle-step (the verdict's count), per active particle-step (the
+fluid particles and the walls with a fluid particle within 2h) and per interacting pair. A
+tank's walls grow as its perimeter (N^(1/2) in 2-D, N^(2/3) in 3-D) and its fluid as N. Its walls
+out of the fluid's reach skip their neighbour scan, so the cost per particle-step measures the
+scene's make-up too (reported beside it as the ratio of fluid shares, 1.31 for the dam break from
+1e4 to 1e6, beyond 25 % by itself). Its walls within 2h of the fluid work in every pair pass, at
+less than a fluid particle's cost, so where their share moves with N the cost per fluid
+particle-step falls with N and the cost per active particle-step rises: the 3-D tank has 1.67
+active particles per fluid one at 1e4 and 1.10 at 1e6. A series is therefore in the O(N) verdict
+only where its active particles per fluid particle change by at most 10 % over N
+(:func:`in_verdict`): the dam break (1.05), the Taylor-Green vortices and the still-water layer,
+whose fluid and floor both grow as N (1.125 active particles per fluid one at every size); the
+tank is timed and reported beside them. Every size is timed
 over the same steps (64 after a warm-up of 6) in turns of 8 that each start with a sort, so the
 sort's share of a step is the same at every size (until 2026-12-25 a small size took 200-400
 steps in turns of 25-50, a large one 64 in turns of 8); a small size's run is repeated on fresh
@@ -20,10 +27,7 @@ resolution. The Taylor-Green lattice's 12.0 pairs per particle within 2h become 
 and 13.5-14.0 by t = 0.05-0.1, at any resolution; timed at the same t = 0.1, its 1e4, 1e5 and 3e5
 runs cost 528 / 554 / 531 ns per particle-step. So the pairs the step evaluates are counted at the
 start and the end of the timed steps, and the cost per interacting pair is given beside
-(information), as is the cost per active particle-step: the fluid particles and the walls with a
-fluid particle within 2h, those the step works for (a tank's walls out of the fluid's reach cost
-nothing; the 3-D tank has 1.67 active particles per fluid one at 1e4 and 1.10 at 1e6). The sizes
-of a series take turns (ROUNDS side-by-side rounds), and the verdict's
+(information). The sizes of a series take turns (ROUNDS side-by-side rounds), and the verdict's
 cost of a size is the median of its turns' costs: the host's slow phases (turns 1.5-2x dearer for
 seconds at a time) land on whichever sizes' turns they meet; the mean is reported beside it, and
 each size's spread of turns. A small size's copies take their turns spread over each round, and
@@ -71,7 +75,11 @@ SIZES_TG = SIZES_2D  # Taylor-Green: the dam break's sizes
 # particle and 1.5-2 us per particle-step on 2 threads, so 1e4-1e6 adds about 17 minutes.
 SIZES_TG_3D = SIZES_2D
 SIZES_3D = SIZES_2D  # 3-D still water: the issue's 1e4 ... 1e6 too (2e4 ... 2e5 until 2026-12-25)
+SIZES_LAYER_3D = SIZES_2D  # the 3-D still-water layer over a floor, periodic across (since 2026-12-25)
 O_N_TOLERANCE = 0.25
+# A series is in the O(N) verdict if its active particles per fluid particle change by at most this
+# much over N (in_verdict).
+ACTIVE_SHARE_TOLERANCE = 0.10
 # A timed run whose fastest particle ends above this many times the scene's reference velocity
 # went unstable (a Verlet Taylor-Green run reached 4-8 U while its densities stayed within 1.5 %).
 UNSTABLE_SPEED_RATIO = 3.0
@@ -102,6 +110,9 @@ POLICIES: dict[str, Policy] = {
 }
 
 
+SCENES = ("dambreak_2d", "taylor_green_2d", "still_water_3d", "still_water_layer_3d", "taylor_green_3d")
+
+
 def scene_for(name: str, target: float) -> Any:
     """The benchmark scene closest to ``target`` particles (Verlet, h/dx = 1.3, as sphlab.bench)."""
     if name == "dambreak_2d":
@@ -114,7 +125,12 @@ def scene_for(name: str, target: float) -> Any:
         scene = scenes.taylor_green_3d(max(10, round(target ** (1 / 3))))  # 3 supports per axis
         scene.physics = dataclasses.replace(scene.physics, integrator="verlet")
         return scene
-    return bench.still_water_scene(bench.nearest(bench.still_water_count, target), "verlet")
+    if name == "still_water_layer_3d":  # walled, and the same make-up at every size
+        n = max(8, bench.nearest(bench.still_water_layer_count, target))  # 3 supports across, as a periodic axis needs
+        return bench.still_water_layer_scene(n, "verlet")
+    if name == "still_water_3d":
+        return bench.still_water_scene(bench.nearest(bench.still_water_count, target), "verlet")
+    raise ValueError(f"scaling scene {name!r}: expected one of {SCENES}")
 
 
 def replicas(n: int, steps: int, repeats: int) -> int:
@@ -125,10 +141,9 @@ def replicas(n: int, steps: int, repeats: int) -> int:
     return max(1, min(MAX_REPLICAS, round(repeats * REPLICA_PARTICLE_STEPS / (n * steps))))
 
 
-def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d: Sequence[float],
-                  threads: Sequence[int], quick: bool, repeats: int, wait: float = 0.0,
-                  ceiling: bool = True, sizes_tg_3d: Sequence[float] = ()) -> list[dict[str, Any]]:
-    """Each scene's sizes and thread counts timed side by side (:func:`sphlab.bench.time_side_by_side`:
+def scaling_cases(series: dict[str, Sequence[float]], threads: Sequence[int], quick: bool, repeats: int,
+                  wait: float = 0.0, ceiling: bool = True) -> list[dict[str, Any]]:
+    """Each scene's sizes (``series``: :func:`scene_for`'s name -> particle counts) and thread counts timed side by side (:func:`sphlab.bench.time_side_by_side`:
     every (size, threads) built, then all advanced in turn, ROUNDS rounds of CHUNK_STEPS steps),
     after waiting up to ``wait`` s for idle CPUs. Every size takes the same steps after the same
     warm-up, so that each is timed in the same state of its flow (:func:`replicas` copies of the
@@ -140,8 +155,7 @@ def scaling_cases(sizes_2d: Sequence[float], sizes_tg: Sequence[float], sizes_3d
     most = max(threads)
     steps = bench.default_steps(0, True) if quick else ROUNDS * bench.CHUNK_STEPS
     rounds = 2 if quick else ROUNDS
-    for name, sizes in (("dambreak_2d", sizes_2d), ("taylor_green_2d", sizes_tg), ("still_water_3d", sizes_3d),
-                        ("taylor_green_3d", sizes_tg_3d)):
+    for name, sizes in series.items():
         if not sizes:
             continue
         variants, runs, active = {}, {}, {}
@@ -263,12 +277,48 @@ def linearity(records: list[dict[str, Any]], cost: str = "cost_ns") -> dict[str,
     return out
 
 
-def make_up_ratio(records: list[dict[str, Any]]) -> dict[str, float]:
-    """max/min fluid share (fluid / all particles) of each (scene, threads) series: the max/min
-    cost per particle-step an engine would show whose cost per fluid particle-step is flat and whose
-    idle walls cost nothing. It measures the scene, not the engine: a tank's walls grow as its
-    perimeter (N^(1/2) in 2-D, N^(2/3) in 3-D), its fluid as N."""
-    return linearity([{**r, "fluid_share": r["fluid_particles"] / r["particles"]} for r in records], "fluid_share")
+# Each series' max/min over N -> (the per-size quantity it is taken of, units, long name).
+RATIO_VARS = {
+    "cost_max_over_min": ("cost_ns", "max/min ns per particle-step over N (mean of the timed steps)"),
+    "cost_fluid_max_over_min": ("cost_ns_fluid", "max/min ns per fluid particle-step (mean of the timed steps) over N"),
+    "cost_fluid_median_max_over_min": (
+        "cost_ns_fluid_median", f"max/min ns per fluid particle-step (the median of the timed turns) over N: the O(N) "
+                                f"verdict's ratio (O(N) if <= {1 + O_N_TOLERANCE}) where the series is in the verdict"),
+    "cost_pair_max_over_min": (
+        "cost_ns_pair", "max/min ns per interacting pair and step (median of turns) over N (information: the pairs per "
+                        "particle move with the scene's make-up, the lattice's rounding at 2h and the flow's "
+                        "deformation of the lattice)"),
+    "cost_active_max_over_min": (
+        "cost_ns_active", "max/min ns per active particle-step (median of turns) over N (information: fluid particles "
+                          "and the walls within 2h of one, the particles the step works for; a wall costs less than a "
+                          "fluid particle, so neither count is flat where the active share moves with N)"),
+    "fluid_share_max_over_min": (
+        "fluid_share", "max/min fluid share of the particles over N: the max/min ns per particle-step of an engine "
+                       "with a flat cost per fluid particle-step and free idle walls"),
+    "active_share_max_over_min": (
+        "active_share", "max/min active particles per fluid particle over N: the series is in the O(N) verdict where "
+                        f"this is <= {1 + ACTIVE_SHARE_TOLERANCE}"),
+}
+
+
+def series_ratios(records: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
+    """RATIO_VARS' max/min over N of each (scene, threads) series (:func:`linearity`), and the scenes'
+    make-up: the fluid share (fluid / all particles) and the active share (active / fluid particles).
+    Both measure the scene, not the engine: a tank's walls grow as its perimeter (N^(1/2) in 2-D,
+    N^(2/3) in 3-D), its fluid as N."""
+    rows = [{**r, "fluid_share": r["fluid_particles"] / r["particles"],
+             "active_share": r["active_particles"] / r["fluid_particles"]} for r in records]
+    return {name: linearity(rows, quantity) for name, (quantity, _) in RATIO_VARS.items()}
+
+
+def in_verdict(active_share_ratio: float) -> bool:
+    """Whether a series whose active particles per fluid particle change by ``active_share_ratio``
+    (max/min over N) has a make-up steady enough for the O(N) verdict on its cost per fluid
+    particle-step. Its walls within 2h of the fluid work in every pair pass, at less than a fluid
+    particle's cost: where their share moves with N, the cost per fluid particle-step falls with N
+    and the cost per active particle-step rises, and neither measures the engine alone (the 3-D
+    tank: 1.51 from 1e4 to 1e6; the dam break 1.05, the layer and the Taylor-Green vortices 1)."""
+    return active_share_ratio <= 1 + ACTIVE_SHARE_TOLERANCE
 
 
 def idle_cpus(interval: float = 0.25) -> float:
@@ -459,19 +509,20 @@ POLICY_VARS = {"effective_spincount": ("1", "GOMP_SPINCOUNT libgomp reported (OM
 
 
 def to_dataset(records: list[dict[str, Any]], speed_ups: list[dict[str, Any]], policies: list[dict[str, Any]],
-               lin: dict[str, float], lin_fluid: dict[str, float], lin_median: dict[str, float],
-               make_up: dict[str, float], lin_pair: dict[str, float], lin_active: dict[str, float],
-               attrs: dict[str, Any]) -> xr.Dataset:
+               ratios: dict[str, dict[str, float]], attrs: dict[str, Any]) -> xr.Dataset:
     """Scaling rows on ``case`` (the ceiling's copies too, ``copies`` > 1), with the multi-thread
     rows' speed-up, ceiling and fraction of it (:func:`thread_speed_ups`; NaN on other rows), policy
     rows on ``policy``, the O(N) ratios (per particle-step, per fluid particle-step as the mean and as the median
-    of the timed turns, the verdict's, and per interacting pair, and the scenes' make-up ratio) on ``series``."""
+    of the timed turns, the verdict's, per interacting pair and per active particle-step, and the scenes'
+    make-up ratios) on ``series``."""
+    series = list(ratios["cost_max_over_min"])
+
     def label(r: dict[str, Any]) -> str:
         copies = r.get("copies", 1)
         return f"{r['scene']}:N{r['particles']}:" + (f"copies{copies}" if copies > 1 else f"t{r['threads']}")
 
     ds = xr.Dataset(coords={"case": [label(r) for r in records],
-                            "policy": [p["policy"] for p in policies], "series": list(lin)})
+                            "policy": [p["policy"] for p in policies], "series": series})
     for key in SCALING_VARS:
         units, long_name = bench.VARIABLES[key]
         ds[key] = ("case", np.array([r[key] for r in records]), {"units": units, "long_name": long_name})
@@ -489,24 +540,11 @@ def to_dataset(records: list[dict[str, Any]], speed_ups: list[dict[str, Any]], p
     for key, (units, long_name) in POLICY_VARS.items():
         ds[f"policy_{key}"] = ("policy", np.array([p[key] for p in policies]), {"units": units, "long_name": long_name})
     ds["policy_env"] = ("policy", np.array([p["env"] for p in policies], dtype=object))
-    ds["cost_max_over_min"] = ("series", np.array(list(lin.values())), {
-        "units": "1", "long_name": f"max/min ns per particle-step over N (O(N) if <= {1 + O_N_TOLERANCE})"})
-    ds["cost_fluid_max_over_min"] = ("series", np.array([lin_fluid[k] for k in lin]), {
-        "units": "1", "long_name": "max/min ns per fluid particle-step (all timed steps' mean) over N"})
-    ds["cost_fluid_median_max_over_min"] = ("series", np.array([lin_median[k] for k in lin]), {
-        "units": "1", "long_name": "max/min ns per fluid particle-step (the median of the timed turns) over N: the O(N) "
-                                   f"verdict's ratio (O(N) if <= {1 + O_N_TOLERANCE})"})
-    ds["fluid_share_max_over_min"] = ("series", np.array([make_up[k] for k in lin]), {
-        "units": "1", "long_name": "max/min fluid share of the particles over N: the max/min ns per particle-step of "
-                                   "an engine with a flat cost per fluid particle-step and free idle walls"})
-    ds["cost_pair_max_over_min"] = ("series", np.array([lin_pair[k] for k in lin]), {
-        "units": "1", "long_name": "max/min ns per interacting pair and step (median of turns) over N (information: "
-                                   "the pairs per particle move with the scene's make-up, the lattice's rounding at "
-                                   "2h and the flow's deformation of the lattice)"})
-    ds["cost_active_max_over_min"] = ("series", np.array([lin_active[k] for k in lin]), {
-        "units": "1", "long_name": "max/min ns per active particle-step (median of turns) over N (information: "
-                                   "fluid particles and the walls within 2h of one, the particles the step works "
-                                   "for; the walled scenes' share of them moves with N)"})
+    for name, (_, long_name) in RATIO_VARS.items():
+        ds[name] = ("series", np.array([ratios[name][k] for k in series]), {"units": "1", "long_name": long_name})
+    ds["in_verdict"] = ("series", np.array([in_verdict(ratios["active_share_max_over_min"][k]) for k in series]), {
+        "units": "1", "long_name": "whether the series' make-up is steady enough for the O(N) verdict "
+                                   "(active_share_max_over_min)"})
     ds.attrs.update(attrs)
     return ds
 
@@ -560,7 +598,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--sizes-tg3d", default=None,
                     help="periodic 3-D Taylor-Green sizes (default: none, 1e3 with --quick; 'all' for 1e4,3e4,1e5,3e5,1e6, "
                          "about 17 minutes more)")
-    ap.add_argument("--sizes-3d", default=None, help="3-D still-water sizes (default 1e4,3e4,1e5,3e5,1e6)")
+    ap.add_argument("--sizes-3d", default=None, help="3-D still-water tank sizes (default 1e4,3e4,1e5,3e5,1e6)")
+    ap.add_argument("--sizes-layer", default=None,
+                    help="3-D still-water layer sizes (periodic across, over a floor; default 1e4,3e4,1e5,3e5,1e6)")
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--no-ceiling", action="store_true",
                     help="skip the ceiling runs (per size, as many 1-thread copies at once as the most threads)")
@@ -591,6 +631,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     sizes_tg = parse_sizes(args.sizes_tg, (1e3,) if args.quick else SIZES_TG)
     sizes_tg_3d = SIZES_TG_3D if args.sizes_tg3d == "all" else parse_sizes(args.sizes_tg3d, (1e3,) if args.quick else ())
     sizes_3d = parse_sizes(args.sizes_3d, (1e3,) if args.quick else SIZES_3D)
+    sizes_layer = parse_sizes(args.sizes_layer, (1e3,) if args.quick else SIZES_LAYER_3D)
+    series = {"dambreak_2d": sizes_2d, "taylor_green_2d": sizes_tg, "still_water_3d": sizes_3d,
+              "still_water_layer_3d": sizes_layer, "taylor_green_3d": sizes_tg_3d}
     threads = [int(t) for t in args.threads.split(",")]
     repeats = max(1, args.repeats or (1 if args.quick else 2))
     shared_size = args.shared_size or (1e3 if args.quick else 1e4)
@@ -598,23 +641,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"load average at start: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} on {os.cpu_count()} CPUs")
     start = time.perf_counter()
     wait = args.wait_idle if args.wait_idle is not None else (0.0 if args.quick else 30.0)
-    records = scaling_cases(sizes_2d, sizes_tg, sizes_3d, threads, args.quick, repeats, wait, not args.no_ceiling,
-                            sizes_tg_3d)
+    records = scaling_cases(series, threads, args.quick, repeats, wait, not args.no_ceiling)
     single, ups = threaded(records), thread_speed_ups(records)
-    lin, lin_fluid, make_up = linearity(single), linearity(single, "cost_ns_fluid"), make_up_ratio(single)
-    lin_median = linearity(single, "cost_ns_fluid_median")
-    lin_pair = linearity(single, "cost_ns_pair")
-    lin_active = linearity(single, "cost_ns_active")
+    ratios = series_ratios(single)
     policies = shared_machine(shared_size, bench.default_steps(int(shared_size), args.quick), 2, repeats, wait)
     end_load = os.getloadavg()
-    options = {"sizes_2d": sizes_2d, "sizes_tg": sizes_tg, "sizes_3d": sizes_3d, "sizes_tg_3d": sizes_tg_3d,
+    options = {"sizes_2d": sizes_2d, "sizes_tg": sizes_tg, "sizes_3d": sizes_3d, "sizes_layer_3d": sizes_layer,
+               "sizes_tg_3d": sizes_tg_3d,
                "threads": threads, "quick": args.quick,
                "repeats": repeats, "shared_size": shared_size, "wait_idle": wait, "ceiling": not args.no_ceiling}
     attrs = provenance_attrs(options, max(threads), time.perf_counter() - start, extra={
         **bench.machine_info(), "load_average_start": list(load), "load_average_end": list(end_load),
         "integrator": "verlet", "benchmark": "sphlab cost per particle-step against N, threads and wait policy"})
     args.out.mkdir(parents=True, exist_ok=True)
-    write_dataset(to_dataset(records, ups, policies, lin, lin_fluid, lin_median, make_up, lin_pair, lin_active, attrs),
+    write_dataset(to_dataset(records, ups, policies, ratios, attrs),
                   args.out / "bench_scaling.nc")
     plot(records, policies, args.out / "bench_scaling.png")
     print("\n| scene | N | fluid | threads | steps | ns/part-step | ns/fluid part-step | median of turns (spread) | "
@@ -630,14 +670,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"WARNING: {r['scene']} N={r['particles']} threads={r['threads']} copies={r['copies']} ended with a "
               f"particle at {r['max_speed_ratio']:.1f}x the reference velocity: the run went unstable, and its "
               "timing is not that of the scene")
-    print("\nO(N) check, max/min over N: ns per particle-step (and that of the scene's make-up alone: a flat cost per"
-          " fluid particle-step and free idle walls) | ns per fluid particle-step, mean of all timed steps | the median"
-          " of the timed turns, within 25 % passes (the verdict):")
-    for series, ratio in lin.items():
-        verdict = "PASS" if lin_median[series] <= 1 + O_N_TOLERANCE else "FAIL"
-        print(f"  {series}: {ratio:.3f} (make-up {make_up[series]:.3f}) | {lin_fluid[series]:.3f} | "
-              f"{lin_median[series]:.3f} {verdict} (per interacting pair: {lin_pair[series]:.3f}; per active particle: "
-              f"{lin_active[series]:.3f})")
+    print("\nO(N) check, max/min over N of ns per particle-step (and that of the scene's fluid share alone) | per fluid"
+          " particle-step, the mean of the timed steps | the median of the timed turns (the verdict: within 25 % passes)"
+          " | per active particle-step | per interacting pair; the series' active particles per fluid particle:")
+    for series in ratios["cost_max_over_min"]:
+        r = {name: values[series] for name, values in ratios.items()}
+        verdict = ("PASS" if r["cost_fluid_median_max_over_min"] <= 1 + O_N_TOLERANCE else "FAIL") \
+            if in_verdict(r["active_share_max_over_min"]) else "(not in the verdict: its make-up moves with N)"
+        print(f"  {series}: {r['cost_max_over_min']:.3f} ({r['fluid_share_max_over_min']:.3f}) | "
+              f"{r['cost_fluid_max_over_min']:.3f} | {r['cost_fluid_median_max_over_min']:.3f} {verdict} | "
+              f"{r['cost_active_max_over_min']:.3f} | {r['cost_pair_max_over_min']:.3f}; active share "
+              f"{r['active_share_max_over_min']:.3f}")
     if ups:
         print("\nSpeed-up over 1 thread per size, the machine's ceiling (1-thread copies at once) and the fraction of it:")
         for scene in dict.fromkeys(u["scene"] for u in ups):
