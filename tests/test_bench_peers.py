@@ -164,6 +164,9 @@ def test_scaling_quick_writes_complete_results(scaling_quick):
         cost = ds["cost_ns_pair"].where((ds["scene"] == scene) & (ds["threads"] == int(threads)) & ~copies, drop=True)
         assert float(ds["cost_pair_max_over_min"].sel(series=series)) == pytest.approx(float(cost.max() / cost.min()),
                                                                                         rel=1e-12)
+    # sorts per timed step: one at the start of each turn at least, at most one per pass (two per step)
+    assert ((ds["sorts_per_step"] >= ds["turns"] * ds["replicas"] / ds["steps"] - 1e-12)
+            & (ds["sorts_per_step"] <= 2)).all()
     # the median of each size's timed turns, whose walls add up to its wall time
     assert (ds["turns"] >= 1).all() and (ds["turn_spread"] >= 0).all() and (ds["cost_ns_fluid_median"] > 0).all()
     # the verdict's cost: that median over the active particles (the fluid, and the walls within 2h of

@@ -189,6 +189,7 @@ def scaling_cases(series: dict[str, Sequence[float]], threads: Sequence[int], qu
                             "replicas": len(replica_keys), "cost_ns_pair": stats["cost_ns_fluid_median"] * rec["fluid_particles"] / pairs,
                             "active_particles": active[key],
                             "cost_ns_active": stats["cost_ns_fluid_median"] * rec["fluid_particles"] / active[key],
+                            "sorts_per_step": rec["sorts"] / rec["steps"],
                             "max_speed_ratio": rec["max_speed"] / rec["reference_speed"], **stats})
     return records
 
@@ -480,6 +481,9 @@ PAIR_VARS = {"pairs": ("1", "pairs within 2h with a fluid end (those the pair pa
              "pairs_end": ("1", "pairs within 2h with a fluid end at the end of the timed steps"),
              "cost_ns_pair": ("ns", "median over the timed turns of the wall time per interacting pair and step (the "
                                     "pairs of the timed steps)"),
+             "sorts_per_step": ("1", "sorts by cell per timed step: one per turn of 8, at its start, and one more "
+                                     "each time a particle may have moved half the skin (more where a step moves "
+                                     "the particles further in spacings)"),
              "active_particles": ("1", "fluid particles and the wall or body particles with a fluid particle within "
                                        "2h, at the initial positions (bench.active_particles): those the step works for"),
              "cost_ns_active": ("ns", "median over the timed turns of the wall time per active particle-step"),
@@ -658,14 +662,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                   args.out / "bench_scaling.nc")
     plot(records, policies, args.out / "bench_scaling.png")
     print("\n| scene | N | fluid | threads | steps | ns/part-step | ns/fluid part-step | median of turns (spread) | "
-          "pairs/particle | ns/pair-step | active particles | ns/active part-step | Mpart-steps/s | load | "
-          "idle CPUs before |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "pairs/particle | ns/pair-step | active particles | ns/active part-step | sorts/step | Mpart-steps/s | load | "
+          "idle CPUs before |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in single:
         print(f"| {r['scene']} | {r['particles']} | {r['fluid_particles']} | {r['threads']} | {r['steps']} | "
               f"{r['cost_ns']:.0f} | {r['cost_ns_fluid']:.0f} | {r['cost_ns_fluid_median']:.0f} "
               f"({r['turn_spread']:.2f}) | {r['pairs'] / r['particles']:.2f} | "
               f"{r['cost_ns_pair']:.1f} | {r['active_particles']} | {r['cost_ns_active']:.0f} | "
-              f"{r['particle_steps_per_s'] / 1e6:.2f} | {r['load_1min']:.2f} | {r['idle_cpus']:.2f} |")
+              f"{r['sorts_per_step']:.3f} | {r['particle_steps_per_s'] / 1e6:.2f} | {r['load_1min']:.2f} | {r['idle_cpus']:.2f} |")
     for r in unstable(records):
         print(f"WARNING: {r['scene']} N={r['particles']} threads={r['threads']} copies={r['copies']} ended with a "
               f"particle at {r['max_speed_ratio']:.1f}x the reference velocity: the run went unstable, and its "

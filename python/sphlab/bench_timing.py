@@ -86,7 +86,7 @@ class TimedVariant:
         # the pairs the step evaluates, at the start and the end of the timed steps (the flow changes them)
         self.count_pairs = count_pairs
         self.pairs_start = count_pairs(scene, self.sims[0].fields()) if count_pairs else 0
-        self.before, self.first_step = self.sims[0].timings(), self.sims[0].step
+        self.before, self.first_step, self.first_sort = self.sims[0].timings(), self.sims[0].step, self.sims[0].sort_count
         self.reduced_before = reduced_thread_steps(self.sims[0])
         self.wall = self.cpu = 0.0
         # each timed turn's wall time and steps: a robust cost per step (their median) beside the mean
@@ -122,6 +122,7 @@ class TimedVariant:
         """The timed steps so far as a benchmark record; frees the simulations."""
         sim, after, fields = self.sims[0], self.sims[0].timings(), self.sims[0].fields()
         n, done, wall, copies = len(fields["position"]), sim.step - self.first_step, self.wall, self.copies
+        sorts = sim.sort_count - self.first_sort
         # Whether the timed run stayed sane: a run going unstable can stay finite for many steps.
         speed = float(np.sqrt((np.asarray(fields["velocity"]) ** 2).sum(axis=1).max())) if n else 0.0
         # adapt_threads runs: timed steps below the full count
@@ -132,7 +133,7 @@ class TimedVariant:
         gc.collect()
         fluid = sum(len(f.points) for f in self.scene.fluids)
         return {"particles": n, "fluid_particles": fluid, "threads": cores, "copies": copies,
-                "steps": done, "wall_time": wall, "phase_time": [after[p] - self.before[p] for p in PHASES],
+                "steps": done, "sorts": sorts, "wall_time": wall, "phase_time": [after[p] - self.before[p] for p in PHASES],
                 **_rates(n, fluid, copies, done, wall),
                 "peak_rss_per_particle": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0 / n,
                 "rss_increase_per_particle": self.rss / n, "integrator": self.scene.physics.integrator,
@@ -166,7 +167,7 @@ def pool_records(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         raise ValueError("pool_records: the runs must have taken their turns in the same rounds (as many turns each)")
     n, fluid, copies = first["particles"], first["fluid_particles"], first["copies"]
     done, wall = sum(r["steps"] for r in records), sum(r["wall_time"] for r in records)
-    return {**first, "steps": done, "wall_time": wall,
+    return {**first, "steps": done, "sorts": sum(r["sorts"] for r in records), "wall_time": wall,
             "phase_time": [sum(p) for p in zip(*(r["phase_time"] for r in records))],
             **_rates(n, fluid, copies, done, wall),
             "peak_rss_per_particle": max(r["peak_rss_per_particle"] for r in records),
