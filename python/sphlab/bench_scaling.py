@@ -72,7 +72,7 @@ from sphlab.provenance import provenance_attrs
 SIZES_2D = (1e4, 3e4, 1e5, 3e5, 1e6)
 SIZES_TG = SIZES_2D  # Taylor-Green: the dam break's sizes
 # The 3-D Taylor-Green vortex: a 3-D series without walls, opt-in (--sizes-tg3d): about 53 pairs per
-# particle and 1.5-2 us per particle-step on 2 threads, so 1e4-1e6 adds about 17 minutes.
+# particle and 1.5-2 us per particle-step on 2 threads, so 1e4-1e6 adds about 15 minutes (2026-12-25).
 SIZES_TG_3D = SIZES_2D
 SIZES_3D = SIZES_2D  # 3-D still water: the 1e4 ... 1e6 too (2e4 ... 2e5 until 2026-12-25)
 SIZES_LAYER_3D = SIZES_2D  # the 3-D still-water layer over a floor, periodic across (since 2026-12-25)
