@@ -601,7 +601,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--sizes-tg", default=None, help="periodic Taylor-Green sizes (default 1e4,3e4,1e5,3e5,1e6)")
     ap.add_argument("--sizes-tg3d", default=None,
                     help="periodic 3-D Taylor-Green sizes (default: none, 1e3 with --quick; 'all' for 1e4,3e4,1e5,3e5,1e6, "
-                         "about 17 minutes more)")
+                         "about 15 minutes more)")
     ap.add_argument("--sizes-3d", default=None, help="3-D still-water tank sizes (default 1e4,3e4,1e5,3e5,1e6)")
     ap.add_argument("--sizes-layer", default=None,
                     help="3-D still-water layer sizes (periodic across, over a floor; default 1e4,3e4,1e5,3e5,1e6)")
