@@ -167,10 +167,10 @@ def test_scaling_quick_writes_complete_results(scaling_quick):
     # sorts per timed step: one at the start of each turn at least, at most one per pass (two per step)
     assert ((ds["sorts_per_step"] >= ds["turns"] * ds["replicas"] / ds["steps"] - 1e-12)
             & (ds["sorts_per_step"] <= 2)).all()
-    # the median of each size's timed turns, whose walls add up to its wall time
+    # the median of each size's timed turns (the verdict's cost), whose walls add up to its wall time
     assert (ds["turns"] >= 1).all() and (ds["turn_spread"] >= 0).all() and (ds["cost_ns_fluid_median"] > 0).all()
-    # the verdict's cost: that median over the active particles (the fluid, and the walls within 2h of
-    # it), the fluid's cost where there are no walls
+    # the cost per active particle-step: that median over the active particles (the fluid, and the
+    # walls within 2h of it), the fluid's cost where there are no walls
     np.testing.assert_allclose(ds["cost_ns_active"], ds["cost_ns_fluid_median"] * ds["fluid_particles"]
                                / ds["active_particles"], rtol=1e-12)
     assert ((ds["active_particles"] >= ds["fluid_particles"]) & (ds["active_particles"] <= ds["particles"])).all()
@@ -182,6 +182,15 @@ def test_scaling_quick_writes_complete_results(scaling_quick):
                             ("cost_active_max_over_min", "cost_ns_active")):
             values = ds[cost].where(rows, drop=True)
             assert float(ds[ratio].sel(series=series)) == pytest.approx(float(values.max() / values.min()), rel=1e-12)
+    # a series is in the verdict where its active particles per fluid particle hold within 10 % over N
+    for series in ds["series"].values:
+        scene, threads = series.split("/t")
+        rows = (ds["scene"] == scene) & (ds["threads"] == int(threads)) & ~copies
+        share = (ds["active_particles"] / ds["fluid_particles"]).where(rows, drop=True)
+        ratio = float(ds["active_share_max_over_min"].sel(series=series))
+        assert ratio == pytest.approx(float(share.max() / share.min()), rel=1e-12)
+        assert bool(ds["in_verdict"].sel(series=series)) == (ratio <= 1 + bench_scaling.ACTIVE_SHARE_TOLERANCE)
+    assert not bench_scaling.in_verdict(1.514) and bench_scaling.in_verdict(1.046)  # the 3-D tank, the dam break
     # every timed run stayed sane: its fastest particle below the instability flag, and moving
     assert ((ds["max_speed_ratio"] > 0) & (ds["max_speed_ratio"] < bench_scaling.UNSTABLE_SPEED_RATIO)).all()
     for name in ("load_average_start", "cpu_model", "git_commit"):

@@ -143,8 +143,8 @@ def replicas(n: int, steps: int, repeats: int) -> int:
 
 def scaling_cases(series: dict[str, Sequence[float]], threads: Sequence[int], quick: bool, repeats: int,
                   wait: float = 0.0, ceiling: bool = True) -> list[dict[str, Any]]:
-    """Each scene's sizes (``series``: :func:`scene_for`'s name -> particle counts) and thread counts timed side by side (:func:`sphlab.bench.time_side_by_side`:
-    every (size, threads) built, then all advanced in turn, ROUNDS rounds of CHUNK_STEPS steps),
+    """Each scene's sizes (``series``: :func:`scene_for`'s name -> particle counts) and thread counts
+    timed side by side (:func:`sphlab.bench.time_side_by_side`: every (size, threads) built, then all advanced in turn, ROUNDS rounds of CHUNK_STEPS steps),
     after waiting up to ``wait`` s for idle CPUs. Every size takes the same steps after the same
     warm-up, so that each is timed in the same state of its flow (:func:`replicas` copies of the
     small ones' runs, pooled by :func:`sphlab.bench_timing.pool_records`). With ``ceiling``, each
@@ -278,7 +278,7 @@ def linearity(records: list[dict[str, Any]], cost: str = "cost_ns") -> dict[str,
     return out
 
 
-# Each series' max/min over N -> (the per-size quantity it is taken of, units, long name).
+# Each series' max/min over N (units "1") -> (the per-size quantity it is taken of, long name).
 RATIO_VARS = {
     "cost_max_over_min": ("cost_ns", "max/min ns per particle-step over N (mean of the timed steps)"),
     "cost_fluid_max_over_min": ("cost_ns_fluid", "max/min ns per fluid particle-step (mean of the timed steps) over N"),
